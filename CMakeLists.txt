@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.16)
+project(raytracer VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(RAYTRACER_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(RAYTRACER_BUILD_BENCH "Build the benchmarks under tests/bench" ON)
+option(RAYTRACER_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(RAYTRACER_DOUBLE "Use double instead of float for Float" OFF)
+
+include(third_party/dependencies.cmake)
+
+# Release flags: -O3 rather than CMake's default -O2.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+add_library(rt_options INTERFACE)
+target_compile_options(rt_options INTERFACE -Wall -Wextra -Wpedantic)
+# sqrt and friends never set errno here, so they inline to one instruction.
+target_compile_options(rt_options INTERFACE -fno-math-errno)
+if(RAYTRACER_NATIVE)
+  target_compile_options(rt_options INTERFACE -march=native)
+endif()
+if(RAYTRACER_DOUBLE)
+  target_compile_definitions(rt_options INTERFACE RAYTRACER_DOUBLE)
+endif()
+
+# --- the renderer library: one list per pipeline stage ---------------------
+set(RT_CORE_SOURCES
+  src/core/error.cpp
+)
+set(RT_GEOMETRY_SOURCES
+  src/geometry/sphere.cpp
+  src/geometry/cylinder.cpp
+  src/geometry/triangle.cpp
+)
+set(RT_SCENE_SOURCES
+  src/scene/camera.cpp
+  src/scene/scene.cpp
+  src/scene/texture.cpp
+)
+set(RT_ACCEL_SOURCES
+  src/accel/bvh.cpp
+)
+set(RT_IO_SOURCES
+  src/io/json_reader.cpp
+  src/io/scene_loader.cpp
+  src/io/image.cpp
+  src/io/image_compare.cpp
+  src/io/obj_loader.cpp
+)
+set(RT_RENDER_SOURCES
+  src/render/sampler.cpp
+  src/render/tonemap.cpp
+  src/render/binary_integrator.cpp
+  src/render/phong_integrator.cpp
+  src/render/renderer.cpp
+)
+set(RT_CLI_SOURCES
+  src/cli/options.cpp
+  src/cli/run.cpp
+)
+
+add_library(raytracer_lib STATIC
+  ${RT_CORE_SOURCES} ${RT_GEOMETRY_SOURCES} ${RT_SCENE_SOURCES}
+  ${RT_ACCEL_SOURCES} ${RT_IO_SOURCES} ${RT_RENDER_SOURCES} ${RT_CLI_SOURCES})
+target_include_directories(raytracer_lib PUBLIC include)
+target_compile_definitions(raytracer_lib PUBLIC
+  RAYTRACER_VERSION="${PROJECT_VERSION}"
+  RAYTRACER_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(raytracer_lib
+  PUBLIC rt_options Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader rt_stb)
+
+add_executable(raytracer src/main.cpp)
+target_link_libraries(raytracer PRIVATE raytracer_lib)
+
+# Image comparison tool used by the tests, `make testsuite` and by hand.
+add_executable(imgdiff src/tools/imgdiff.cpp)
+target_link_libraries(imgdiff PRIVATE raytracer_lib)
+
+if(RAYTRACER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,44 @@
+# Front door for the CMake build. `make render` and `make test` do all the
+# set-up on a fresh Debian/Ubuntu machine (see README.md).
+
+BUILD_DIR ?= build
+BUILD_TYPE ?= Release
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+CMAKE_ARGS ?=
+GENERATOR := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
+
+SCENE ?= jsons/showcase.json
+SAMPLES ?= 16
+OUTPUT ?= output/showcase.png
+
+.PHONY: all deps configure build render test testsuite bench clean
+
+all: build
+
+deps:
+	@bash .ci/install-deps.sh
+
+$(BUILD_DIR)/CMakeCache.txt:
+	cmake -S . -B $(BUILD_DIR) $(GENERATOR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(CMAKE_ARGS)
+
+configure: $(BUILD_DIR)/CMakeCache.txt
+
+build: deps configure
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+render: build
+	@mkdir -p $(dir $(OUTPUT))
+	./$(BUILD_DIR)/raytracer $(SCENE) $(SAMPLES) $(OUTPUT)
+	@echo "Rendered $(SCENE) -> $(OUTPUT)"
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+testsuite: build
+	@bash TestSuite/run.sh $(BUILD_DIR)
+
+bench: build
+	@bash tests/bench/run.sh $(BUILD_DIR) $(MESH)
+
+clean:
+	rm -rf $(BUILD_DIR)

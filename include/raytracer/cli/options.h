@@ -1,0 +1,32 @@
+// The command line of SCENE_FORMAT.md:
+//   raytracer SCENE.json [SAMPLES] [OUTPUT] [--threads N] [--seed S]
+//             [--ascii] [--quiet] [--help] [--version]
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "raytracer/io/image.h"
+
+namespace rt {
+
+struct CommandLine {
+    std::string scenePath;
+    int samples = 1;
+    std::string outputPath;  // with its extension filled in
+    ImageFormat format = ImageFormat::PPM;
+    int threads = 0;
+    uint64_t seed = 0;
+    bool ascii = false;
+    bool quiet = false;
+    bool help = false;
+    bool version = false;
+};
+
+// Throws InputError with a one-line reason for a bad command line.
+CommandLine parseCommandLine(const std::vector<std::string> &arguments);
+
+const char *usageText();
+
+}  // namespace rt

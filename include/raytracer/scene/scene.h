@@ -1,0 +1,100 @@
+// The render-ready scene: geometry, materials, lights, camera and settings.
+// The loader fills it, build() makes the BVH, and rendering only reads it.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "raytracer/accel/bvh.h"
+#include "raytracer/geometry/cylinder.h"
+#include "raytracer/geometry/hit.h"
+#include "raytracer/geometry/sphere.h"
+#include "raytracer/geometry/triangle.h"
+#include "raytracer/scene/camera.h"
+#include "raytracer/scene/light.h"
+#include "raytracer/scene/material.h"
+#include "raytracer/scene/texture.h"
+
+namespace rt {
+
+enum class RenderMode { Binary, Phong, PathTracing };
+enum class ToneMapping { Linear, Reinhard, Exponential, Aces };
+
+struct RenderSettings {
+    RenderMode mode = RenderMode::Phong;
+    int maxBounces = 8;
+    Color background{0};
+    Color ambient{0};
+    Float exposure = 1;
+    ToneMapping toneMapping = ToneMapping::Linear;
+    Float gamma = 1;        // used when !srgb
+    bool srgb = false;      // gamma "srgb"
+};
+
+// A primitive id packs its kind into the top two bits and the index into
+// that kind's array below them.
+enum class PrimitiveKind : uint32_t { Triangle = 0, Sphere = 1, Cylinder = 2 };
+constexpr uint32_t kPrimitiveIndexBits = 30;
+constexpr uint32_t kPrimitiveIndexMask = (1u << kPrimitiveIndexBits) - 1;
+inline uint32_t makePrimitiveId(PrimitiveKind kind, uint32_t index) {
+    return (uint32_t(kind) << kPrimitiveIndexBits) | index;
+}
+inline PrimitiveKind primitiveKind(uint32_t id) { return PrimitiveKind(id >> kPrimitiveIndexBits); }
+inline uint32_t primitiveIndex(uint32_t id) { return id & kPrimitiveIndexMask; }
+
+// Shading data of the closest hit, computed once per hit.
+struct SurfaceInteraction {
+    Vec3 p;
+    Vec3 geometricNormal;  // outward (spheres, cylinders) or by winding (triangles)
+    Vec3 shadingNormal;    // unit; interpolated for smooth meshes, same side as geometricNormal
+    int material = 0;
+    // Which primitive and where on it, for the texture coordinates, which
+    // are computed only when a texture needs them (textureCoordinates).
+    uint32_t primitive = 0;
+    Float b1 = 0, b2 = 0;
+};
+
+class Scene {
+public:
+    RenderSettings settings;
+    Camera camera;
+    std::vector<Material> materials;
+    std::vector<Texture> textures;
+    std::vector<Light> lights;
+    std::vector<Sphere> spheres;
+    std::vector<Cylinder> cylinders;
+    std::vector<TriangleGeometry> triangles;
+    std::vector<TriangleShading> triangleShading;
+
+    // Makes the BVH over every primitive. Call once, after loading.
+    void build();
+
+    // Closest hit with 0 < t < tMax.
+    bool intersect(const Ray &ray, Float tMax, Hit *hit) const;
+    // Any hit with 0 < t < tMax (shadow rays).
+    bool occluded(const Ray &ray, Float tMax) const;
+    // Fraction of light that reaches distance tMax along the ray, through
+    // surfaces with opacity < 1 (tinted by transmissionfilter); 0 if an
+    // opaque surface is in the way.
+    Color transmittance(const Ray &ray, Float tMax) const;
+
+    SurfaceInteraction interaction(const Ray &ray, const Hit &hit) const;
+    // (u, v) of SCENE_FORMAT.md "Texture coordinates" at the hit.
+    Vec2 textureCoordinates(const SurfaceInteraction &si) const;
+    // The texture-or-diffuse colour C of the spec at this point.
+    Color surfaceColor(const SurfaceInteraction &si) const;
+
+    size_t primitiveCount() const { return primitives_.size(); }
+    const Bvh &bvh() const { return bvh_; }
+
+private:
+    bool intersectPrimitive(uint32_t id, const Ray &ray, Float tMax, Hit *hit) const;
+
+    Bvh bvh_;
+    // Primitive ids in BVH leaf order.
+    std::vector<uint32_t> primitives_;
+    bool hasTranslucent_ = false;
+};
+
+}  // namespace rt

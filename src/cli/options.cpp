@@ -1,0 +1,81 @@
+#include "raytracer/cli/options.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <filesystem>
+
+#include "raytracer/core/error.h"
+
+namespace rt {
+
+const char *usageText() {
+    return "usage: raytracer SCENE.json [SAMPLES] [OUTPUT] [options]\n"
+           "\n"
+           "  SAMPLES        camera rays (paths) per pixel, default 1 (through the pixel centre)\n"
+           "  OUTPUT         image path; .ppm (default), .png or .pfm; default: the scene's name\n"
+           "\n"
+           "options:\n"
+           "  --threads N    worker threads (default: all hardware threads)\n"
+           "  --seed S       random seed; the image depends only on scene, samples and seed\n"
+           "  --ascii        write PPM as ASCII P3 instead of binary P6\n"
+           "  --quiet        no progress or summary on stderr\n"
+           "  --help         this text\n"
+           "  --version      the version\n";
+}
+
+namespace {
+
+long long parseInteger(const std::string &text, const std::string &what, long long lo, long long hi) {
+    if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+        throw InputError(what + " must be a whole number, got \"" + text + "\"");
+    errno = 0;
+    char *end = nullptr;
+    unsigned long long v = std::strtoull(text.c_str(), &end, 10);
+    if (errno == ERANGE || v < (unsigned long long)lo || v > (unsigned long long)hi)
+        throw InputError(what + " must be between " + std::to_string(lo) + " and " + std::to_string(hi) +
+                         ", got " + text);
+    return (long long)v;
+}
+
+}  // namespace
+
+CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
+    CommandLine cl;
+    std::vector<std::string> positional;
+    for (size_t i = 0; i < arguments.size(); ++i) {
+        const std::string &a = arguments[i];
+        auto value = [&](const char *name) -> std::string {
+            if (i + 1 >= arguments.size()) throw InputError(std::string(name) + " needs a value");
+            return arguments[++i];
+        };
+        if (a == "--help" || a == "-h") cl.help = true;
+        else if (a == "--version") cl.version = true;
+        else if (a == "--ascii") cl.ascii = true;
+        else if (a == "--quiet" || a == "-q") cl.quiet = true;
+        else if (a == "--threads") cl.threads = int(parseInteger(value("--threads"), "--threads", 1, 1024));
+        else if (a.rfind("--threads=", 0) == 0) cl.threads = int(parseInteger(a.substr(10), "--threads", 1, 1024));
+        else if (a == "--seed") cl.seed = uint64_t(parseInteger(value("--seed"), "--seed", 0, (1LL << 62)));
+        else if (a.rfind("--seed=", 0) == 0) cl.seed = uint64_t(parseInteger(a.substr(7), "--seed", 0, (1LL << 62)));
+        else if (a.size() > 1 && a[0] == '-') throw InputError("unknown option \"" + a + "\" (see --help)");
+        else positional.push_back(a);
+    }
+    if (cl.help || cl.version) return cl;
+    if (positional.empty()) throw InputError("no scene file given (see --help)");
+    if (positional.size() > 3) throw InputError("too many arguments: \"" + positional[3] + "\" (see --help)");
+    cl.scenePath = positional[0];
+    if (positional.size() >= 2) cl.samples = int(parseInteger(positional[1], "SAMPLES", 1, 1 << 20));
+    std::string output = positional.size() >= 3 ? positional[2] : std::filesystem::path(cl.scenePath).stem().string();
+    if (output.empty()) throw InputError("OUTPUT must not be empty");
+    std::filesystem::path outputPath(output);
+    if (!outputPath.has_extension()) {
+        output += ".ppm";
+    } else if (!imageFormatFromPath(output, &cl.format)) {
+        throw InputError("OUTPUT \"" + output + "\": unknown image extension \"" + outputPath.extension().string() +
+                         "\" (use .ppm, .png or .pfm)");
+    }
+    imageFormatFromPath(output, &cl.format);
+    cl.outputPath = output;
+    return cl;
+}
+
+}  // namespace rt

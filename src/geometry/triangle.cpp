@@ -1,0 +1,34 @@
+#include "raytracer/geometry/triangle.h"
+
+namespace rt {
+
+bool TriangleGeometry::intersect(const Ray &ray, Float tMax, Float *t, Float *b1, Float *b2) const {
+    Vec3 p = cross(ray.d, e2);
+    Float det = dot(e1, p);
+    // det == 0: the ray is parallel to the plane (or the triangle degenerate).
+    if (det == 0) return false;
+    Float invDet = Float(1) / det;
+    Vec3 s = ray.o - v0;
+    Float u = dot(s, p) * invDet;
+    if (u < 0 || u > 1) return false;
+    Vec3 q = cross(s, e1);
+    Float v = dot(ray.d, q) * invDet;
+    if (v < 0 || u + v > 1) return false;
+    Float hitT = dot(e2, q) * invDet;
+    if (!(hitT > 0 && hitT < tMax)) return false;
+    *t = hitT;
+    *b1 = u;
+    *b2 = v;
+    return true;
+}
+
+bool isDegenerateTriangle(const Vec3 &v0, const Vec3 &v1, const Vec3 &v2) {
+    Vec3 e1 = v1 - v0, e2 = v2 - v0, e3 = v2 - v1;
+    Float area2 = length(cross(e1, e2));
+    Float longest = std::max(lengthSquared(e1), std::max(lengthSquared(e2), lengthSquared(e3)));
+    // Twice the area against the longest edge squared: ~0 for a sliver or a
+    // repeated vertex, sqrt(3)/2 for an equilateral triangle.
+    return !(area2 > Float(1e-7) * longest) || !std::isfinite(area2);
+}
+
+}  // namespace rt

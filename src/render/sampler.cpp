@@ -1,0 +1,41 @@
+#include "raytracer/render/sampler.h"
+
+namespace rt {
+
+int exactSquareRoot(int n) {
+    int r = int(std::lround(std::sqrt(double(n))));
+    return r * r == n ? r : 0;
+}
+
+namespace {
+Float radicalInverseBase2(uint32_t i) {
+    i = (i << 16) | (i >> 16);
+    i = ((i & 0x00ff00ffu) << 8) | ((i & 0xff00ff00u) >> 8);
+    i = ((i & 0x0f0f0f0fu) << 4) | ((i & 0xf0f0f0f0u) >> 4);
+    i = ((i & 0x33333333u) << 2) | ((i & 0xccccccccu) >> 2);
+    i = ((i & 0x55555555u) << 1) | ((i & 0xaaaaaaaau) >> 1);
+    return Float(i) * Float(0x1p-32);
+}
+Float wrapUnit(Float x) {
+    x -= std::floor(x);
+    return x >= 1 ? 0 : x;
+}
+}  // namespace
+
+PixelSamplePattern::PixelSamplePattern(int count) : count_(std::max(count, 1)), gridSize_(exactSquareRoot(count_)) {}
+
+Vec2 PixelSamplePattern::position(int index, uint64_t pixelHash, Rng &rng) const {
+    const int count = count_;
+    if (count <= 1) return {Float(0.5), Float(0.5)};
+    if (int n = gridSize_) {
+        Float jx = rng.uniform(), jy = rng.uniform();
+        return {(Float(index % n) + jx) / Float(n), (Float(index / n) + jy) / Float(n)};
+    }
+    Float shift = Float(pixelHash >> 40) * Float(0x1p-24);
+    Float jy = rng.uniform();
+    Float jx = rng.uniform() / Float(count);
+    Float x = wrapUnit(radicalInverseBase2(uint32_t(index)) + shift + jx);
+    return {x, (Float(index) + jy) / Float(count)};
+}
+
+}  // namespace rt

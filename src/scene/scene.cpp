@@ -1,0 +1,163 @@
+#include "raytracer/scene/scene.h"
+
+namespace rt {
+
+void areaLightGrid(int samples, int *columns, int *rows) {
+    int n = std::max(samples, 1);
+    int c = int(std::lround(std::sqrt(Float(n))));
+    c = std::max(c, 1);
+    *columns = c;
+    *rows = (n + c - 1) / c;
+}
+
+void Scene::build() {
+    std::vector<Aabb> bounds;
+    std::vector<uint32_t> ids;
+    bounds.reserve(triangles.size() + spheres.size() + cylinders.size());
+    ids.reserve(bounds.capacity());
+    for (size_t i = 0; i < triangles.size(); ++i) {
+        bounds.push_back(triangles[i].bounds());
+        ids.push_back(makePrimitiveId(PrimitiveKind::Triangle, uint32_t(i)));
+    }
+    for (size_t i = 0; i < spheres.size(); ++i) {
+        bounds.push_back(spheres[i].bounds());
+        ids.push_back(makePrimitiveId(PrimitiveKind::Sphere, uint32_t(i)));
+    }
+    for (size_t i = 0; i < cylinders.size(); ++i) {
+        bounds.push_back(cylinders[i].bounds());
+        ids.push_back(makePrimitiveId(PrimitiveKind::Cylinder, uint32_t(i)));
+    }
+    bvh_.build(bounds);
+    primitives_.clear();
+    primitives_.reserve(ids.size());
+    for (uint32_t i : bvh_.primitiveOrder()) primitives_.push_back(ids[i]);
+
+    hasTranslucent_ = false;
+    for (const Material &m : materials) hasTranslucent_ |= m.opacity < 1;
+}
+
+inline bool Scene::intersectPrimitive(uint32_t id, const Ray &ray, Float tMax, Hit *hit) const {
+    uint32_t index = primitiveIndex(id);
+    switch (primitiveKind(id)) {
+    case PrimitiveKind::Triangle:
+        return triangles[index].intersect(ray, tMax, &hit->t, &hit->b1, &hit->b2);
+    case PrimitiveKind::Sphere:
+        return spheres[index].intersect(ray, tMax, &hit->t);
+    case PrimitiveKind::Cylinder:
+        return cylinders[index].intersect(ray, tMax, &hit->t, &hit->b1);
+    }
+    return false;
+}
+
+bool Scene::intersect(const Ray &ray, Float tMax, Hit *hit) const {
+    bool found = false;
+    bvh_.traverseClosest(ray, tMax, [&](uint32_t first, uint32_t count, Float &limit) {
+        for (uint32_t i = first; i < first + count; ++i) {
+            Hit candidate;
+            if (intersectPrimitive(primitives_[i], ray, limit, &candidate)) {
+                candidate.primitive = primitives_[i];
+                *hit = candidate;
+                limit = candidate.t;
+                found = true;
+            }
+        }
+    });
+    return found;
+}
+
+bool Scene::occluded(const Ray &ray, Float tMax) const {
+    return bvh_.traverseAny(ray, tMax, [&](uint32_t first, uint32_t count) {
+        Hit scratch;
+        for (uint32_t i = first; i < first + count; ++i)
+            if (intersectPrimitive(primitives_[i], ray, tMax, &scratch)) return true;
+        return false;
+    });
+}
+
+Color Scene::transmittance(const Ray &ray, Float tMax) const {
+    if (!hasTranslucent_) return occluded(ray, tMax) ? Color(0) : Color(1);
+    // Walk from surface to surface; each partly transparent one passes
+    // (1 - opacity) * transmissionfilter of the light.
+    Color result(1);
+    Ray walk = ray;
+    Float remaining = tMax;
+    for (int crossings = 0; crossings < 256; ++crossings) {
+        Hit hit;
+        if (!intersect(walk, remaining, &hit)) return result;
+        SurfaceInteraction si = interaction(walk, hit);
+        const Material &m = materials[size_t(si.material)];
+        if (m.opacity >= 1) return Color(0);
+        result *= m.transmissionFilter * (1 - m.opacity);
+        if (isBlack(result)) return result;
+        Vec3 origin = offsetRayOrigin(si.p, si.geometricNormal, walk.d);
+        remaining -= length(origin - walk.o);
+        if (remaining <= 0) return result;
+        walk.o = origin;
+    }
+    return Color(0);
+}
+
+SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
+    SurfaceInteraction si;
+    si.p = ray.at(hit.t);
+    si.primitive = hit.primitive;
+    si.b1 = hit.b1;
+    si.b2 = hit.b2;
+    uint32_t index = primitiveIndex(hit.primitive);
+    switch (primitiveKind(hit.primitive)) {
+    case PrimitiveKind::Triangle: {
+        const TriangleGeometry &g = triangles[index];
+        const TriangleShading &s = triangleShading[index];
+        Float b0 = 1 - hit.b1 - hit.b2;
+        // Barycentric position is more accurate than o + t d far from the origin.
+        si.p = g.v0 + g.e1 * hit.b1 + g.e2 * hit.b2;
+        si.geometricNormal = g.geometricNormal();
+        si.shadingNormal = si.geometricNormal;
+        if (s.hasVertexNormals) {
+            Vec3 n = s.normal[0] * b0 + s.normal[1] * hit.b1 + s.normal[2] * hit.b2;
+            if (lengthSquared(n) > 0) si.shadingNormal = faceForward(normalize(n), si.geometricNormal);
+        }
+        si.material = s.material;
+        break;
+    }
+    case PrimitiveKind::Sphere: {
+        const Sphere &s = spheres[index];
+        si.geometricNormal = s.outwardNormal(si.p);
+        // Re-project onto the surface to remove the error of o + t d.
+        si.p = s.center + si.geometricNormal * s.radius;
+        si.shadingNormal = si.geometricNormal;
+        si.material = s.material;
+        break;
+    }
+    case PrimitiveKind::Cylinder: {
+        const Cylinder &c = cylinders[index];
+        si.geometricNormal = c.outwardNormal(si.p, hit.b1);
+        si.shadingNormal = si.geometricNormal;
+        si.material = c.material;
+        break;
+    }
+    }
+    return si;
+}
+
+Vec2 Scene::textureCoordinates(const SurfaceInteraction &si) const {
+    uint32_t index = primitiveIndex(si.primitive);
+    switch (primitiveKind(si.primitive)) {
+    case PrimitiveKind::Triangle: {
+        const TriangleShading &s = triangleShading[index];
+        return s.uv[0] * (1 - si.b1 - si.b2) + s.uv[1] * si.b1 + s.uv[2] * si.b2;
+    }
+    case PrimitiveKind::Sphere: return spheres[index].uv(si.p);
+    case PrimitiveKind::Cylinder: return cylinders[index].uv(si.p, si.b1);
+    }
+    return {};
+}
+
+Color Scene::surfaceColor(const SurfaceInteraction &si) const {
+    const Material &m = materials[size_t(si.material)];
+    if (m.texture < 0) return m.diffuseColor;
+    Vec2 uv = textureCoordinates(si);
+    return textures[size_t(m.texture)].sample(uv.x, uv.y, m.scaleU, m.scaleV);
+}
+
+}  // namespace rt

@@ -1,0 +1,303 @@
+// Whole renders: analytic pixels, the coursework references, our TestSuite,
+// tone mapping, determinism across thread counts, and the CLI's failure rules.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "raytracer/core/error.h"
+#include "raytracer/io/image.h"
+#include "raytracer/io/image_compare.h"
+#include "raytracer/io/scene_loader.h"
+#include "raytracer/render/renderer.h"
+#include "raytracer/render/tonemap.h"
+
+namespace rt {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kSourceDir = RAYTRACER_SOURCE_DIR;
+const fs::path kSharedDir = kSourceDir / ".." / "shared";
+
+RgbImage toUnitImage(const Rgb8Image &image) {
+    RgbImage out(image.width, image.height);
+    for (size_t i = 0; i < image.pixels.size(); ++i) out.pixels[i] = float(image.pixels[i]) / 255.0f;
+    return out;
+}
+
+// Renders a scene file as `raytracer SCENE SAMPLES` would, to 8 bits.
+Rgb8Image renderFile(const fs::path &scenePath, int samples) {
+    Scene scene = loadScene(scenePath.string());
+    auto integrator = makeIntegrator(scene.settings.mode);
+    RenderOptions options;
+    options.samplesPerPixel = samples;
+    RgbImage radiance = render(scene, *integrator, options, nullptr);
+    return toDisplayImage(radiance, scene.settings, integrator->toneMapped());
+}
+
+Rgb8Image renderText(const std::string &text, int samples) {
+    Scene scene = loadSceneFromString(text, "inline.json", ".");
+    auto integrator = makeIntegrator(scene.settings.mode);
+    RenderOptions options;
+    options.samplesPerPixel = samples;
+    RgbImage radiance = render(scene, *integrator, options, nullptr);
+    return toDisplayImage(radiance, scene.settings, integrator->toneMapped());
+}
+
+int pixel(const Rgb8Image &image, int x, int y, int c) {
+    return image.pixels[(size_t(y) * size_t(image.width) + size_t(x)) * 3 + size_t(c)];
+}
+
+// --- analytic scenes ---------------------------------------------------------
+
+// A sphere of radius 1 at distance 3 seen through the image centre; the light
+// sits at the camera, so at the centre pixel N = L = V = H = -z:
+// value = kd*C*(ambient + I*1) + ks*specular*I*1.
+TEST(AnalyticRender, PhongCentrePixelMatchesHandComputation) {
+    const char *scene = R"({
+      "rendermode": "phong",
+      "camera": {"width": 21, "height": 21, "position": [0, 0, 0], "lookAt": [0, 0, 1],
+                 "upVector": [0, 1, 0], "fov": 30},
+      "scene": {"backgroundcolor": [0, 0, 0], "ambientlight": [0.1, 0.1, 0.1],
+                "lightsources": [{"type": "pointlight", "position": [0, 0, 0], "intensity": [0.5, 0.5, 0.5]}],
+                "shapes": [{"type": "sphere", "center": [0, 0, 3], "radius": 1,
+                            "material": {"kd": 0.8, "ks": 0.2, "specularexponent": 10,
+                                         "diffusecolor": [1, 0.5, 0.25], "specularcolor": [1, 1, 1]}}]}})";
+    Rgb8Image image = renderText(scene, 1);
+    // red: 0.8*1*(0.1 + 0.5) + 0.2*0.5 = 0.58; green: 0.8*0.5*0.6 + 0.1 = 0.34;
+    // blue: 0.8*0.25*0.6 + 0.1 = 0.22; written as floor(255.999 v).
+    EXPECT_EQ(pixel(image, 10, 10, 0), int(255.999 * 0.58));
+    EXPECT_EQ(pixel(image, 10, 10, 1), int(255.999 * 0.34));
+    EXPECT_EQ(pixel(image, 10, 10, 2), int(255.999 * 0.22));
+    // Corner pixels miss: background.
+    EXPECT_EQ(pixel(image, 0, 0, 0), 0);
+}
+
+// A point behind an opaque occluder is lit by the ambient term only.
+TEST(AnalyticRender, ShadowLeavesOnlyAmbient) {
+    const char *scene = R"({
+      "camera": {"width": 9, "height": 9, "position": [0, 0, 0], "lookAt": [0, 0, 1],
+                 "upVector": [0, 1, 0], "fov": 10},
+      "scene": {"ambientlight": [0.2, 0.2, 0.2],
+                "lightsources": [{"type": "pointlight", "position": [0, 0, -1], "intensity": [1, 1, 1]}],
+                "shapes": [{"type": "triangle", "v0": [-5, -5, 4], "v1": [5, -5, 4], "v2": [0, 5, 4],
+                            "material": {"kd": 1, "diffusecolor": [1, 1, 1]}},
+                           {"type": "sphere", "center": [0, 0, -0.5], "radius": 0.1,
+                            "material": {"kd": 1}}]}})";
+    // The light at z = -1 is behind the camera; the small sphere at z = -0.5
+    // (also behind the camera, so not seen) blocks the shadow ray from the
+    // triangle's centre: only kd*C*ambient = 0.2 remains.
+    Rgb8Image image = renderText(scene, 1);
+    EXPECT_EQ(pixel(image, 4, 4, 0), int(255.999 * 0.2));
+}
+
+// Looking straight through a glass slab at normal incidence: the slab's two
+// faces each pass 1 - F with F = ((n-1)/(n+1))^2 = 0.04; the reflections see
+// a black background. Expected 0.96^2 * 1 (white wall, unlit, emission 1).
+TEST(AnalyticRender, GlassSlabTransmitsFresnelFraction) {
+    const char *scene = R"({
+      "nbounces": 8,
+      "camera": {"width": 5, "height": 5, "position": [0, 0, 0], "lookAt": [0, 0, 1],
+                 "upVector": [0, 1, 0], "fov": 5},
+      "scene": {"shapes": [
+        {"type": "triangle", "v0": [-9, -9, 1], "v1": [0, 9, 1], "v2": [9, -9, 1],
+         "material": {"kd": 0, "isrefractive": true, "refractiveindex": 1.5}},
+        {"type": "triangle", "v0": [-9, -9, 1.5], "v1": [9, -9, 1.5], "v2": [0, 9, 1.5],
+         "material": {"kd": 0, "isrefractive": true, "refractiveindex": 1.5}},
+        {"type": "triangle", "v0": [-9, -9, 3], "v1": [9, -9, 3], "v2": [0, 9, 3],
+         "material": {"kd": 0, "emission": [1, 1, 1]}}]}})";
+    Rgb8Image image = renderText(scene, 1);
+    // Front face wound to face the camera (-z), back face +z: the ray enters,
+    // then leaves; F = 0.04 both ways at normal incidence. Light bouncing
+    // twice inside adds (1-F)^2 F^2 ~ 0.0015.
+    double expected = 0.96 * 0.96 + 0.96 * 0.96 * 0.04 * 0.04;
+    EXPECT_NEAR(pixel(image, 2, 2, 0), 255.999 * expected, 1.0);
+}
+
+TEST(ToneMapping, CurvesMatchTheirFormulas) {
+    EXPECT_FLOAT_EQ(toneMap(0.5f, ToneMapping::Linear), 0.5f);
+    EXPECT_FLOAT_EQ(toneMap(1.0f, ToneMapping::Reinhard), 0.5f);
+    EXPECT_NEAR(toneMap(1.0f, ToneMapping::Exponential), 1.0 - std::exp(-1.0), 1e-6);
+    // Narkowicz ACES at 1: (2.51 + 0.03) / (2.43 + 0.59 + 0.14) = 0.80379.
+    EXPECT_NEAR(toneMap(1.0f, ToneMapping::Aces), 2.54 / 3.16, 1e-5);
+    RenderSettings s;
+    s.gamma = 2;
+    EXPECT_NEAR(applyGamma(0.25f, s), 0.5, 1e-6);
+    s.srgb = true;
+    EXPECT_NEAR(applyGamma(0.001f, s), 0.01292, 1e-6);
+    EXPECT_NEAR(applyGamma(0.5f, s), 1.055 * std::pow(0.5, 1 / 2.4) - 0.055, 1e-6);
+    EXPECT_EQ(quantize(1.0f), 255);
+    EXPECT_EQ(quantize(0.5f), 127);  // floor(127.9995)
+    EXPECT_EQ(quantize(2.0f), 255);
+    EXPECT_EQ(quantize(-1.0f), 0);
+}
+
+// --- reference images ---------------------------------------------------------
+
+void expectMatchesReference(const fs::path &scenePath, const fs::path &referencePath) {
+    Rgb8Image rendered = renderFile(scenePath, 1);
+    RgbImage reference = readImage(referencePath.string());
+    CourseworkComparison result = compareCoursework(toUnitImage(rendered), reference);
+    EXPECT_TRUE(result.pass) << scenePath << ": within 2/255 " << 100 * result.fractionWithinTolerance
+                             << "%, outside 3x3 range " << 100 * result.fractionOutsideNeighbourhood << "%";
+}
+
+class CourseworkReference : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CourseworkReference, MatchesAtOneSample) {
+    fs::path scene = kSharedDir / "scenes" / "coursework" / (GetParam() + ".json");
+    fs::path reference = kSharedDir / "references" / "coursework" / (GetParam() + ".ppm");
+    if (!fs::exists(scene) || !fs::exists(reference))
+        GTEST_SKIP() << "../shared/ not present (" << scene << "); coursework reference test skipped";
+    expectMatchesReference(scene, reference);
+}
+
+INSTANTIATE_TEST_SUITE_P(Coursework, CourseworkReference,
+                         ::testing::Values("binary_primitives", "scene", "simple_phong", "mirror_image"));
+
+std::vector<std::string> testSuiteScenes() {
+    std::vector<std::string> names;
+    std::error_code ec;
+    for (const auto &entry : fs::directory_iterator(kSourceDir / "TestSuite", ec)) {
+        if (entry.path().extension() != ".json") continue;
+        fs::path reference = entry.path();
+        reference.replace_extension(".ppm");
+        if (fs::exists(reference)) names.push_back(entry.path().stem().string());
+    }
+    std::sort(names.begin(), names.end());
+    if (names.empty()) names.push_back("none");
+    return names;
+}
+
+class TestSuiteReference : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(TestSuiteReference, MatchesCommittedReference) {
+    fs::path scene = kSourceDir / "TestSuite" / (GetParam() + ".json");
+    ASSERT_TRUE(fs::exists(scene)) << "TestSuite/ has no scene with a .ppm reference";
+    fs::path reference = scene;
+    reference.replace_extension(".ppm");
+    expectMatchesReference(scene, reference);
+}
+
+INSTANTIATE_TEST_SUITE_P(TestSuite, TestSuiteReference, ::testing::ValuesIn(testSuiteScenes()));
+
+// --- the binary: determinism and failure rules --------------------------------
+
+struct RunResult {
+    int status;
+    std::string stderrText;
+};
+
+RunResult runBinary(const std::string &arguments) {
+    fs::path errFile = fs::temp_directory_path() / ("rt_test_stderr_" + std::to_string(::getpid()));
+    std::string command = std::string(RT_BINARY_PATH) + " " + arguments + " 2>" + errFile.string();
+    int status = std::system(command.c_str());
+    std::ifstream in(errFile);
+    std::stringstream text;
+    text << in.rdbuf();
+    fs::remove(errFile);
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+}
+
+std::string readBytes(const fs::path &path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+class BinaryTest : public ::testing::Test {
+protected:
+    void SetUp() override {
+        dir_ = fs::temp_directory_path() / ("rt_test_cli_" + std::to_string(::getpid()));
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    fs::path write(const std::string &name, const std::string &text) {
+        fs::path p = dir_ / name;
+        std::ofstream(p) << text;
+        return p;
+    }
+    fs::path dir_;
+};
+
+TEST_F(BinaryTest, OutputIsIdenticalForAnyThreadCount) {
+    fs::path scene = kSourceDir / "jsons" / "area_light.json";
+    ASSERT_TRUE(fs::exists(scene));
+    fs::path one = dir_ / "one.ppm", three = dir_ / "three.ppm";
+    ASSERT_EQ(runBinary(scene.string() + " 4 " + one.string() + " --threads 1 --quiet").status, 0);
+    ASSERT_EQ(runBinary(scene.string() + " 4 " + three.string() + " --threads 3 --quiet").status, 0);
+    std::string a = readBytes(one), b = readBytes(three);
+    ASSERT_GT(a.size(), 1000u);
+    EXPECT_TRUE(a == b) << "--threads 1 and --threads 3 differ";
+    // A different seed gives a different (jittered) image.
+    fs::path seeded = dir_ / "seeded.ppm";
+    ASSERT_EQ(runBinary(scene.string() + " 4 " + seeded.string() + " --seed 7 --quiet").status, 0);
+    EXPECT_FALSE(readBytes(seeded) == a);
+}
+
+TEST_F(BinaryTest, BadSceneFailsWithOneLineAndNoOutput) {
+    fs::path scene = write("bad.json", R"({"camera": {"width": 4}, "scene": {"shapes": []}})");
+    fs::path output = dir_ / "out.ppm";
+    RunResult r = runBinary(scene.string() + " 1 " + output.string());
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(r.stderrText, "raytracer: " + scene.string() + ": camera.height: missing required key\n");
+    EXPECT_FALSE(fs::exists(output));
+    // No temporary file is left in the folder either.
+    size_t files = 0;
+    for (const auto &entry : fs::directory_iterator(dir_)) files += entry.path() != scene;
+    EXPECT_EQ(files, 0u);
+}
+
+TEST_F(BinaryTest, FailureNeverOverwritesAnExistingOutput) {
+    fs::path output = write("keep.ppm", "precious");
+    fs::path scene = write("bad.json", "{ not json");
+    RunResult r = runBinary(scene.string() + " 1 " + output.string());
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(readBytes(output), "precious");
+}
+
+TEST_F(BinaryTest, UnwritableOutputIsAnError) {
+    fs::path scene = kSourceDir / "jsons" / "area_light.json";
+    RunResult r = runBinary(scene.string() + " 1 " + (dir_ / "no" / "such" / "dir" / "x.png").string());
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.stderrText.find("cannot write output"), std::string::npos) << r.stderrText;
+}
+
+TEST_F(BinaryTest, BadCommandLinesAreErrors) {
+    fs::path scene = kSourceDir / "jsons" / "area_light.json";
+    EXPECT_NE(runBinary("").status, 0);
+    EXPECT_NE(runBinary(scene.string() + " abc").status, 0);
+    EXPECT_NE(runBinary(scene.string() + " 0").status, 0);
+    EXPECT_NE(runBinary(scene.string() + " 1 out.jpg2").status, 0);
+    EXPECT_NE(runBinary(scene.string() + " --threads").status, 0);
+    EXPECT_NE(runBinary(scene.string() + " --bogus").status, 0);
+    EXPECT_EQ(runBinary("--help").status, 0);
+    EXPECT_EQ(runBinary("--version").status, 0);
+}
+
+TEST_F(BinaryTest, ExtensionPicksFormat) {
+    fs::path scene = kSourceDir / "jsons" / "area_light.json";
+    ASSERT_EQ(runBinary(scene.string() + " 1 " + (dir_ / "a").string() + " --quiet").status, 0);
+    EXPECT_EQ(readBytes(dir_ / "a.ppm").substr(0, 2), "P6");
+    ASSERT_EQ(runBinary(scene.string() + " 1 " + (dir_ / "b.ppm").string() + " --ascii --quiet").status, 0);
+    EXPECT_EQ(readBytes(dir_ / "b.ppm").substr(0, 2), "P3");
+    ASSERT_EQ(runBinary(scene.string() + " 1 " + (dir_ / "c.png").string() + " --quiet").status, 0);
+    EXPECT_EQ(readBytes(dir_ / "c.png").substr(1, 3), "PNG");
+    ASSERT_EQ(runBinary(scene.string() + " 1 " + (dir_ / "d.pfm").string() + " --quiet").status, 0);
+    EXPECT_EQ(readBytes(dir_ / "d.pfm").substr(0, 2), "PF");
+    // P3 and P6 hold the same pixels.
+    RgbImage p6 = readImage((dir_ / "a.ppm").string()), p3 = readImage((dir_ / "b.ppm").string());
+    EXPECT_EQ(p6.pixels, p3.pixels);
+}
+
+}  // namespace
+}  // namespace rt
