@@ -22,6 +22,11 @@ target_compile_definitions(raytracer_tests PRIVATE
 add_dependencies(raytracer_tests raytracer imgdiff)
 gtest_discover_tests(raytracer_tests DISCOVERY_TIMEOUT 60)
 
+# TestSuite scenes against the independent float64 Python renderer.
+add_test(NAME IndependentReference.TestSuite
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_testsuite.sh
+                 $<TARGET_FILE:raytracer> $<TARGET_FILE:imgdiff>)
+
 if(RAYTRACER_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -20,6 +20,8 @@ bool Sphere::intersect(const Ray &ray, Float tMax, Float *t) const {
     Float a = dot(ray.d, ray.d);
     Float b = dot(f, ray.d);
     Float c = dot(f, f) - radius * radius;
+    // Origin outside (c > 0) and moving away (b > 0): no hit ahead.
+    if (c > 0 && b > 0) return false;
     // b^2 - a c computed as a (r^2 - |f - (b/a) d|^2), which stays accurate
     // when the ray passes far from the centre (Ray Tracing Gems ch. 7).
     Vec3 l = f - ray.d * (b / a);

@@ -7,18 +7,24 @@ bool TriangleGeometry::intersect(const Ray &ray, Float tMax, Float *t, Float *b1
     Float det = dot(e1, p);
     // det == 0: the ray is parallel to the plane (or the triangle degenerate).
     if (det == 0) return false;
-    Float invDet = Float(1) / det;
+    // The barycentric tests run on values scaled by |det|, so the division
+    // happens only for actual hits.
+    Float sign = std::copysign(Float(1), det);
+    Float absDet = std::abs(det);
     Vec3 s = ray.o - v0;
-    Float u = dot(s, p) * invDet;
-    if (u < 0 || u > 1) return false;
+    Float u = dot(s, p) * sign;
+    if (u < 0 || u > absDet) return false;
     Vec3 q = cross(s, e1);
-    Float v = dot(ray.d, q) * invDet;
-    if (v < 0 || u + v > 1) return false;
-    Float hitT = dot(e2, q) * invDet;
-    if (!(hitT > 0 && hitT < tMax)) return false;
+    Float v = dot(ray.d, q) * sign;
+    if (v < 0 || u + v > absDet) return false;
+    Float scaledT = dot(e2, q) * sign;
+    if (!(scaledT > 0)) return false;
+    Float invDet = Float(1) / absDet;
+    Float hitT = scaledT * invDet;
+    if (!(hitT < tMax)) return false;
     *t = hitT;
-    *b1 = u;
-    *b2 = v;
+    *b1 = u * invDet;
+    *b2 = v * invDet;
     return true;
 }
 

@@ -10,6 +10,8 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -68,7 +70,8 @@ std::string readTextFile(const std::string &path, const std::string &context, co
 // face and "map_Kd a.png # x" as the file "a.png # x".
 std::vector<SourceLine> splitLines(const std::string &text, const std::string &path) {
     std::vector<SourceLine> lines;
-    size_t i = 0;
+    // Windows tools may start the file with a UTF-8 byte order mark.
+    size_t i = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
     int number = 0;
     while (i < text.size()) {
         ++number;
@@ -111,9 +114,11 @@ std::vector<std::string_view> tokensOf(std::string_view line) {
 bool isDigit(char c) { return c >= '0' && c <= '9'; }
 
 // The decimal grammar tinyobjloader's tryParseDouble reads, and nothing
-// more: it would take "1abc" as 1 and "abc" as 0 without a word. tinyobjloader
-// stores floats, so values beyond float range are refused here too.
-bool parseNumber(std::string_view s, double *value) {
+// more: it would take "1abc" as 1 and "abc" as 0 without a word. Returns
+// why `s` is not a usable number, or "" with *value set. tinyobjloader
+// stores floats, so values beyond float range are refused (tiny ones
+// simply become 0).
+std::string parseNumber(std::string_view s, double *value) {
     size_t i = 0;
     if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
     size_t digits = 0;
@@ -122,17 +127,24 @@ bool parseNumber(std::string_view s, double *value) {
         ++i;
         while (i < s.size() && isDigit(s[i])) ++i, ++digits;
     }
-    if (digits == 0) return false;
-    if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+    bool wellFormed = digits > 0;
+    if (wellFormed && i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
         ++i;
         if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
         size_t exponentDigits = 0;
         while (i < s.size() && isDigit(s[i])) ++i, ++exponentDigits;
-        if (exponentDigits == 0) return false;
+        wellFormed = exponentDigits > 0;
     }
-    if (i != s.size()) return false;
-    *value = std::strtod(std::string(s).c_str(), nullptr);
-    return std::isfinite(*value) && std::abs(*value) <= double(std::numeric_limits<tinyobj::real_t>::max());
+    if (!wellFormed || i != s.size()) return "expected a number, got " + quote(s);
+    // from_chars is independent of the locale, unlike strtod; it takes no
+    // '+'. long double has the range to tell "too big" from "too small".
+    long double wide = 0;
+    size_t from = s[0] == '+' ? 1 : 0;
+    if (std::from_chars(s.data() + from, s.data() + s.size(), wide).ec != std::errc() ||
+        std::abs(wide) > (long double)std::numeric_limits<tinyobj::real_t>::max())
+        return "the number " + quote(s) + " is out of range";
+    *value = double(wide);
+    return "";
 }
 
 // Reads tokens[first..] as numbers; their count must be one of `counts`.
@@ -141,15 +153,16 @@ std::vector<double> numbersOf(const std::vector<std::string_view> &tokens, size_
     std::vector<double> values;
     for (size_t i = first; i < tokens.size(); ++i) {
         double value = 0;
-        if (!parseNumber(tokens[i], &value))
-            fail(path, line, std::string(tokens[0]) + ": expected a number, got " + quote(tokens[i]));
+        std::string problem = parseNumber(tokens[i], &value);
+        if (!problem.empty()) fail(path, line, std::string(tokens[0]) + ": " + problem);
         values.push_back(value);
     }
     for (size_t count : counts)
         if (values.size() == count) return values;
     std::string expected;
     for (size_t count : counts) expected += (expected.empty() ? "" : " or ") + std::to_string(count);
-    fail(path, line, std::string(tokens[0]) + ": expected " + expected + " numbers, got " + std::to_string(values.size()));
+    expected += *std::prev(counts.end()) == 1 ? " number" : " numbers";
+    fail(path, line, std::string(tokens[0]) + ": expected " + expected + ", got " + std::to_string(values.size()));
 }
 
 // ---------------------------------------------------------------------------
@@ -323,6 +336,7 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
             if (names.empty()) fail(path, n, "mtllib: expected a file name");
             for (const std::string &name : names) scan.libraries.push_back({n, resolveAgainst(folder, name)});
         } else if (kIgnored.count(keyword)) {
+            // Names, groups, smoothing and display settings: no effect on the triangles.
         } else if (keyword == "curv" || keyword == "curv2" || keyword == "surf") {
             if (scan.freeFormLine == 0) scan.freeFormLine = n;
         } else {
@@ -406,12 +420,19 @@ MtlScan scanMtl(const std::string &text, const std::string &path) {
             checkMtlRange(key, v, path, n);
             current.values[key] = v;
         } else if (key == "illum") {
-            std::vector<double> v = numbersOf(tokens, 1, {1}, path, n);
-            if (v[0] != std::floor(v[0]) || v[0] < 0 || v[0] > 10)
-                fail(path, n, "illum: expected an integer from 0 to 10, got " + quote(tokens[1]));
+            // tinyobjloader reads it with atoi: "1e1" would be 1.
+            bool digits = tokens.size() == 2 && tokens[1].size() <= 2;
+            for (size_t i = 0; digits && i < tokens[1].size(); ++i) digits = isDigit(tokens[1][i]);
+            if (!digits || std::atoi(std::string(tokens[1]).c_str()) > 10)
+                fail(path, n, "illum: expected an integer from 0 to 10" +
+                                  (tokens.size() >= 2 ? ", got " + quote(tokens[1]) : std::string()));
         } else if (kTextureKeys.count(key)) {
             if (tokens.size() < 2) fail(path, n, key + ": expected a file name");
         } else {
+            // Exporters add their own keywords, so an unknown one only warns;
+            // a line that does not even start with a word is damage.
+            if (!std::isalpha(static_cast<unsigned char>(key[0])))
+                fail(path, n, "not an MTL statement: " + quote(line.text));
             if (warned.insert(key).second) warn(path + ":" + std::to_string(n) + ": unknown MTL statement " + quote(key) + " ignored");
             continue;
         }
@@ -529,9 +550,12 @@ ObjMesh loadObj(const std::string &path) {
     // tinyobjloader looks names up when it meets usemtl, so one before the
     // first mtllib finds nothing; its faces get the JSON material.
     int firstLibraryLine = scan.libraries.empty() ? 0 : scan.libraries.front().line;
+    std::set<std::string> warnedNames;  // once per name: exporters repeat "usemtl None" per group
     for (const ObjScan::UseMtl &use : scan.usemtls) {
+        bool missing = !byName.count(use.name);
+        if (!(missing || use.line < firstLibraryLine) || !warnedNames.insert(use.name).second) continue;
         std::string where = path + ":" + std::to_string(use.line) + ": usemtl " + quote(use.name);
-        if (!byName.count(use.name)) warn(where + ": no such material in the mtllib files; the mesh's JSON material is used");
+        if (missing) warn(where + ": no such material in the mtllib files; the mesh's JSON material is used");
         else if (use.line < firstLibraryLine) warn(where + " comes before mtllib; the mesh's JSON material is used");
     }
 
@@ -630,7 +654,7 @@ ObjMesh loadObj(const std::string &path) {
              " polygon(s) of zero area skipped (first here)");
     if (approximateFaces)
         warn(path + ":" + std::to_string(firstApproximateLine) + ": " + std::to_string(approximateFaces) +
-             " self-intersecting polygon(s) triangulated approximately (first here)");
+             " self-intersecting or strongly non-planar polygon(s) triangulated approximately (first here)");
     if (scan.ignoredElements) warn(path + ": " + std::to_string(scan.ignoredElements) + " line/point element(s) ignored");
     if (scan.freeFormLine) warn(path + ":" + std::to_string(scan.freeFormLine) + ": free-form curves and surfaces are ignored");
     if (mesh.triangles.empty()) warn(path + ": the mesh has no faces");
@@ -778,21 +802,21 @@ std::vector<std::array<uint32_t, 3>> triangulatePolygon(const std::vector<Vec3> 
         }
         current = next[current];
         if (++failures < remaining) continue;
-        // A full lap without an ear. A flat corner covers no area and can go;
-        // otherwise the polygon crosses itself and the most convex corner is
-        // clipped regardless of what it covers.
-        size_t flat = n, best = n;
+        // A full lap without an ear. A flat corner covers no area and can go.
+        // Otherwise the polygon crosses itself in the plane (a bow tie, or a
+        // strongly twisted quad): the most convex corner is clipped regardless
+        // of what it covers, so the surface at least has no hole.
+        size_t flat = n, best = current;
         for (size_t i = current, k = 0; k < remaining; i = next[i], ++k) {
             double o = corner(i);
             if (std::abs(o) <= eps && flat == n) flat = i;
-            if (o > eps && (best == n || o > corner(best))) best = i;
+            if (o > corner(best)) best = i;
         }
         if (flat != n) {
             removeCorner(flat);
             current = next[flat];
         } else {
             if (exact) *exact = false;
-            if (best == n) return triangles;  // nothing convex left: drop the rest
             emit(best);
             removeCorner(best);
             current = next[best];
@@ -801,8 +825,8 @@ std::vector<std::array<uint32_t, 3>> triangulatePolygon(const std::vector<Vec3> 
         failures = 0;
     }
     double last = corner(current);
-    if (last > eps) emit(current);
-    else if (last < -eps && exact) *exact = false;
+    if (std::abs(last) > eps) emit(current);
+    if (last < -eps && exact) *exact = false;
     return triangles;
 }
 

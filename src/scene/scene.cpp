@@ -74,8 +74,30 @@ bool Scene::occluded(const Ray &ray, Float tMax) const {
     });
 }
 
+int Scene::primitiveMaterial(uint32_t id) const {
+    uint32_t index = primitiveIndex(id);
+    switch (primitiveKind(id)) {
+    case PrimitiveKind::Triangle: return triangleShading[index].material;
+    case PrimitiveKind::Sphere: return spheres[index].material;
+    case PrimitiveKind::Cylinder: return cylinders[index].material;
+    }
+    return 0;
+}
+
 Color Scene::transmittance(const Ray &ray, Float tMax) const {
     if (!hasTranslucent_) return occluded(ray, tMax) ? Color(0) : Color(1);
+    // Most shadow rays meet an opaque surface: find that with the early-exit
+    // query first, ignoring translucent surfaces.
+    bool blocked = bvh_.traverseAny(ray, tMax, [&](uint32_t first, uint32_t count) {
+        Hit scratch;
+        for (uint32_t i = first; i < first + count; ++i) {
+            uint32_t id = primitives_[i];
+            if (materials[size_t(primitiveMaterial(id))].opacity < 1) continue;
+            if (intersectPrimitive(id, ray, tMax, &scratch)) return true;
+        }
+        return false;
+    });
+    if (blocked) return Color(0);
     // Walk from surface to surface; each partly transparent one passes
     // (1 - opacity) * transmissionfilter of the light.
     Color result(1);

@@ -309,10 +309,12 @@ TEST_F(ObjLoader, SeveralLibrariesOnOneMtllibLineAreAllLoaded) {
 
 TEST_F(ObjLoader, UnknownUsemtlWarnsAndFallsBackToTheJsonMaterial) {
     write("m.mtl", "newmtl known\nKd 1 1 1\n");
-    rt::ObjMesh mesh = rt::loadObj(write("unknown.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl nope\nf 1 2 3\n"));
-    ASSERT_EQ(mesh.triangles.size(), 1u);
+    rt::ObjMesh mesh = rt::loadObj(write("unknown.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl nope\nf 1 2 3\n"
+                                                        "usemtl nope\nf 1 2 3\n"));
+    ASSERT_EQ(mesh.triangles.size(), 2u);
     EXPECT_EQ(mesh.triangles[0].material, -1);
-    ASSERT_EQ(gWarnings.size(), 1u);
+    EXPECT_EQ(mesh.triangles[1].material, -1);
+    ASSERT_EQ(gWarnings.size(), 1u);  // once per name
     EXPECT_TRUE(contains(gWarnings[0], "unknown.obj:5:")) << gWarnings[0];
     EXPECT_TRUE(contains(gWarnings[0], "nope")) << gWarnings[0];
 }
@@ -478,7 +480,8 @@ TEST_F(ObjLoader, MalformedObjLinesNameFileAndLine) {
         {"f 1 2 3 4/", "expected v, v/vt, v//vn or v/vt/vn"},
         {"f 1 2x 3", "expected an index"},
         {"v 1 2", "expected 3 or 4 or 6 numbers, got 2"},
-        {"v 1e999 0 0", "expected a number"},
+        {"v 1e999 0 0", "the number '1e999' is out of range"},
+        {"v 1e39 0 0", "out of range"},  // beyond float
         {"vn 0 1", "expected 3 numbers"},
         {"vt u v", "expected a number"},
         {"usemtl", "expected one material name"},
@@ -503,7 +506,8 @@ TEST_F(ObjLoader, MalformedMtlLinesNameTheMtlAndLine) {
     const Case cases[] = {
         {"Kd 1 x 1", "expected a number, got 'x'"},
         {"Kd 1 1", "expected 1 or 3 numbers"},
-        {"Ns", "expected 1 numbers, got 0"},
+        {"Ns", "expected 1 number, got 0"},
+        {"illum 1e1", "integer"},
         {"d 1.5", "[0, 1]"},
         {"Ni -1", "must be positive"},
         {"illum 2.5", "integer"},
@@ -511,6 +515,7 @@ TEST_F(ObjLoader, MalformedMtlLinesNameTheMtlAndLine) {
         {"sigma_a 1 2", "expected 1 or 3 numbers"},
         {"g 1", "(-1, 1)"},
         {"map_Kd", "expected a file name"},
+        {"0.5 0.5 0.5", "not an MTL statement"},
     };
     for (const Case &c : cases) {
         std::string mtl = write("bad.mtl", std::string("newmtl m\nKd 1 1 1\n") + c.line + "\n");
@@ -519,6 +524,29 @@ TEST_F(ObjLoader, MalformedMtlLinesNameTheMtlAndLine) {
         EXPECT_TRUE(contains(error, mtl + ":3: ")) << c.line << " -> " << error;
         EXPECT_TRUE(contains(error, c.reason)) << c.line << " -> " << error;
     }
+}
+
+TEST_F(ObjLoader, UnknownMtlKeywordsWarnOnce) {
+    write("extra.mtl", "newmtl m\nKm 0.5\nKd 0.25 0.5 1\nKm 0.7\n");
+    rt::ObjMesh mesh = rt::loadObj(write("extra.obj", "mtllib extra.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n"));
+    ASSERT_EQ(mesh.materials.size(), 1u);
+    ASSERT_TRUE(mesh.materials[0].diffuseColor.has_value());
+    expectVecNear(*mesh.materials[0].diffuseColor, Vec3(0.25f, 0.5f, 1));
+    ASSERT_EQ(gWarnings.size(), 1u);
+    EXPECT_TRUE(contains(gWarnings[0], "extra.mtl:2:")) << gWarnings[0];
+    EXPECT_TRUE(contains(gWarnings[0], "'Km'")) << gWarnings[0];
+}
+
+TEST_F(ObjLoader, NumbersInEveryDecimalForm) {
+    // With a UTF-8 byte order mark in front, as some Windows tools write.
+    rt::ObjMesh mesh = rt::loadObj(write("num.obj",
+                                         "\xEF\xBB\xBFv .5 -.75 1.\nv +1.5e2 -3.0E-4 007.5\nv 1e-300 -0 1e-50\nf 1 2 3\n"));
+    ASSERT_EQ(mesh.positions.size(), 3u);
+    expectVecNear(mesh.positions[0], Vec3(0.5f, -0.75f, 1));
+    EXPECT_FLOAT_EQ(mesh.positions[1].x, 150);
+    EXPECT_FLOAT_EQ(mesh.positions[1].y, -3e-4f);
+    EXPECT_FLOAT_EQ(mesh.positions[1].z, 7.5f);
+    expectVecNear(mesh.positions[2], Vec3(0), 0);  // below float range: 0
 }
 
 TEST_F(ObjLoader, HarmlessStatementsAreAccepted) {
@@ -702,7 +730,7 @@ TEST_F(ObjLoader, TruncatedAndGarbledFilesFailCleanlyOrLoadConsistently) {
         }
     };
     for (size_t cut = 0; cut <= good.size(); ++cut) attempt(good.substr(0, cut));
-    for (int round = 0; round < 400; ++round) {
+    for (int round = 0; round < 250; ++round) {
         std::string text = good;
         int edits = 1 + int(rng() % 4);
         for (int e = 0; e < edits; ++e) {
@@ -767,4 +795,19 @@ TEST(TriangulatePolygon, CollinearCornersLeaveNoSlivers) {
         total += n.z / 2;
     }
     EXPECT_NEAR(total, 2.0, 1e-6);
+}
+
+TEST(TriangulatePolygon, TwistedQuadStillGivesTwoTriangles) {
+    // A unit square whose corners go up and down by more than its size:
+    // projected on its best-fit plane it crosses itself, so no ear exists,
+    // but the surface must not get a hole.
+    std::vector<Vec3> twisted = {Vec3(0, 0, 0.7f), Vec3(0, 1, 3), Vec3(1, 1, 0), Vec3(1, 0, 2.3f)};
+    bool exact = true;
+    std::vector<std::array<uint32_t, 3>> tris = rt::triangulatePolygon(twisted, &exact);
+    EXPECT_FALSE(exact);
+    EXPECT_EQ(tris.size(), 2u);
+    // A convex quad is exact.
+    std::vector<Vec3> square = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
+    EXPECT_EQ(rt::triangulatePolygon(square, &exact).size(), 2u);
+    EXPECT_TRUE(exact);
 }

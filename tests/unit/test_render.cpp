@@ -122,6 +122,29 @@ TEST(AnalyticRender, GlassSlabTransmitsFresnelFraction) {
     EXPECT_NEAR(pixel(image, 2, 2, 0), 255.999 * expected, 1.0);
 }
 
+// Two facing mirrors (reflectivity r, emission E, no lights): the ray through
+// the centre bounces between them at normal incidence. Each hit of depth d
+// adds (1-r) E r^d; a ray of depth d is traced only while d <= nbounces, so
+// the pixel is (1-r) E (1 + r + ... + r^N) = E (1 - r^(N+1)).
+TEST(AnalyticRender, MirrorCorridorCountsBounces) {
+    std::string scene = R"({
+      "nbounces": NB,
+      "camera": {"width": 3, "height": 3, "position": [0, 0, 0], "lookAt": [0, 0, 1],
+                 "upVector": [0, 1, 0], "fov": 1},
+      "scene": {"shapes": [
+        {"type": "triangle", "v0": [-9, -9, 1], "v1": [9, -9, 1], "v2": [0, 9, 1],
+         "material": {"kd": 0, "emission": [1, 1, 1], "isreflective": true, "reflectivity": 0.8}},
+        {"type": "triangle", "v0": [-9, -9, -1], "v1": [9, -9, -1], "v2": [0, 9, -1],
+         "material": {"kd": 0, "emission": [1, 1, 1], "isreflective": true, "reflectivity": 0.8}}]}})";
+    for (int bounces : {0, 1, 3, 8}) {
+        std::string text = scene;
+        text.replace(text.find("NB"), 2, std::to_string(bounces));
+        Rgb8Image image = renderText(text, 1);
+        double expected = 1 - std::pow(0.8, bounces + 1);
+        EXPECT_EQ(pixel(image, 1, 1, 0), int(255.999 * expected)) << "nbounces " << bounces;
+    }
+}
+
 TEST(ToneMapping, CurvesMatchTheirFormulas) {
     EXPECT_FLOAT_EQ(toneMap(0.5f, ToneMapping::Linear), 0.5f);
     EXPECT_FLOAT_EQ(toneMap(1.0f, ToneMapping::Reinhard), 0.5f);

@@ -90,6 +90,7 @@ public:
 
 private:
     bool intersectPrimitive(uint32_t id, const Ray &ray, Float tMax, Hit *hit) const;
+    int primitiveMaterial(uint32_t id) const;
 
     Bvh bvh_;
     // Primitive ids in BVH leaf order.

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# `make bench`: whole-render timings against the original implementation's
+# figures, then the ray-throughput benchmark. Wall time is the median of
+# five runs (start-up and file writing included), measured with
+# /usr/bin/time when present.
+#   make bench                 everything
+#   make bench MESH=path.obj   only the ray benchmark on that mesh
+set -u
+build=${1:-build}
+mesh=${2:-}
+root=$(cd "$(dirname "$0")/../.." && pwd)
+raytracer="$root/$build/raytracer"
+raybench="$root/$build/tests/bench/ray_bench"
+
+if [ -n "$mesh" ]; then
+    exec "$raybench" "$mesh"
+fi
+
+median_wall() {  # command... -> median wall seconds of 5 runs
+    local times=()
+    for _ in 1 2 3 4 5; do
+        local start end
+        start=$(date +%s.%N)
+        "$@" >/dev/null 2>&1 || { echo "failed: $*" >&2; return 1; }
+        end=$(date +%s.%N)
+        times+=("$(awk -v s="$start" -v e="$end" 'BEGIN { printf "%.4f", e - s }')")
+    done
+    printf '%s\n' "${times[@]}" | sort -n | sed -n 3p
+}
+
+shared="$root/../shared/scenes/coursework"
+if [ -d "$shared" ]; then scenes="$shared"; else
+    echo "bench: ../shared/ not present; using our own jsons/ versions of the coursework scenes"
+    scenes=""
+fi
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+
+echo "== whole renders, 1200x800, $(nproc) hardware threads =="
+printf '%-26s %8s %10s %10s %8s\n' scene spp seconds baseline speedup
+run_case() {  # name scene spp baseline-cpu-seconds
+    local seconds
+    seconds=$(median_wall "$raytracer" "$2" "$3" "$out/img.ppm" --quiet) || return
+    printf '%-26s %8s %10s %10s %7.1fx\n' "$1" "$3" "$seconds" "$4" "$(awk -v b="$4" -v s="$seconds" 'BEGIN { print b / s }')"
+}
+if [ -n "$scenes" ]; then
+    run_case simple_phong "$scenes/simple_phong.json" 1 0.47
+    run_case mirror_image "$scenes/mirror_image.json" 1 0.78
+    run_case simple_phong "$scenes/simple_phong.json" 16 4.8
+else
+    run_case phong_basic "$root/jsons/phong_basic.json" 1 0.47
+    run_case mirror_wall "$root/jsons/mirror_wall.json" 1 0.78
+    run_case phong_basic "$root/jsons/phong_basic.json" 16 4.8
+fi
+
+if [ -x "$raybench" ] && [ -f "$root/tests/bench/meshes.sh" ]; then
+    bash "$root/tests/bench/meshes.sh" "$build"
+fi
