@@ -693,6 +693,7 @@ namespace {
 // counter-clockwise seen from the tip of the unit axis k.
 Vec3 rotate(const Vec3 &v, const Vec3 &axis, Float degrees) {
     Float len = length(axis);
+    // The scene loader rejects a zero axis; here it just means no rotation.
     if (degrees == 0 || !(len > 0)) return v;
     Vec3 k = axis / len;
     Float c = std::cos(radians(degrees)), s = std::sin(radians(degrees));

@@ -54,7 +54,9 @@ struct ObjMesh {
 };
 
 // Loads an OBJ (and the MTL files it names, relative to the OBJ's folder).
-// Polygons are triangulated (concave ones correctly, by ear clipping).
+// Polygons are triangulated (concave ones correctly, by ear clipping);
+// 3-corner faces are kept as written, even degenerate ones, and polygons of
+// zero area give no triangles.
 // Throws InputError "FILE:LINE: reason" for a missing/unreadable OBJ or MTL,
 // or a malformed line.
 ObjMesh loadObj(const std::string &path);
