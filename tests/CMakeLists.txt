@@ -11,6 +11,7 @@ set(RT_TEST_SOURCES
   unit/test_texture.cpp
   unit/test_obj_loader.cpp
   unit/test_render.cpp
+  unit/test_mesh_scene.cpp
 )
 
 add_executable(raytracer_tests ${RT_TEST_SOURCES})

@@ -49,10 +49,14 @@ Color PhongIntegrator::directLighting(const Scene &scene, const SurfaceInteracti
         Float distance = length(toLight);
         if (!(distance > 0)) return Color(0);
         toLight = toLight / distance;
-        Ray shadow{offsetRayOrigin(si.p, si.geometricNormal, toLight), toLight};
+        // The shadow ray leaves from the (possibly lifted) shadow origin.
+        Vec3 shadowStart = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, toLight);
+        Vec3 toLightFromStart = lightPosition - shadowStart;
+        Float shadowDistance = length(toLightFromStart);
+        Ray shadow{shadowStart, toLightFromStart / shadowDistance};
         ++context.rays;
         // Anything strictly between the point and the light blocks it.
-        Color visible = scene.transmittance(shadow, distance * (1 - Float(1e-4)));
+        Color visible = scene.transmittance(shadow, shadowDistance * (1 - Float(1e-4)));
         if (isBlack(visible)) return Color(0);
         return visible * blinnPhong(m, albedo, n, view, toLight, intensity);
     };

@@ -135,9 +135,23 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
         si.p = g.v0 + g.e1 * hit.b1 + g.e2 * hit.b2;
         si.geometricNormal = g.geometricNormal();
         si.shadingNormal = si.geometricNormal;
+        si.shadowOrigin = si.p;
         if (s.hasVertexNormals) {
             Vec3 n = s.normal[0] * b0 + s.normal[1] * hit.b1 + s.normal[2] * hit.b2;
             if (lengthSquared(n) > 0) si.shadingNormal = faceForward(normalize(n), si.geometricNormal);
+            // Hanika 2021, "Hacking the Shadow Terminator" (Ray Tracing Gems
+            // II, ch. 4): start shadow rays from the blend of p projected onto
+            // each vertex's tangent plane (only ever pushed outward), so a
+            // coarse smooth mesh does not shadow itself in jagged steps.
+            const Vec3 vertex[3] = {g.v0, g.v0 + g.e1, g.v0 + g.e2};
+            const Float weight[3] = {b0, hit.b1, hit.b2};
+            Vec3 curved(0);
+            for (int k = 0; k < 3; ++k) {
+                Vec3 nk = faceForward(s.normal[k], si.geometricNormal);
+                Float height = std::min(dot(si.p - vertex[k], nk), Float(0));
+                curved += (si.p - nk * height) * weight[k];
+            }
+            si.shadowOrigin = curved;
         }
         si.material = s.material;
         break;
@@ -147,6 +161,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
         si.geometricNormal = s.outwardNormal(si.p);
         // Re-project onto the surface to remove the error of o + t d.
         si.p = s.center + si.geometricNormal * s.radius;
+        si.shadowOrigin = si.p;
         si.shadingNormal = si.geometricNormal;
         si.material = s.material;
         break;
@@ -154,6 +169,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
     case PrimitiveKind::Cylinder: {
         const Cylinder &c = cylinders[index];
         si.geometricNormal = c.outwardNormal(si.p, hit.b1);
+        si.shadowOrigin = si.p;
         si.shadingNormal = si.geometricNormal;
         si.material = c.material;
         break;

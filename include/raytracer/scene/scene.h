@@ -48,6 +48,7 @@ struct SurfaceInteraction {
     Vec3 p;
     Vec3 geometricNormal;  // outward (spheres, cylinders) or by winding (triangles)
     Vec3 shadingNormal;    // unit; interpolated for smooth meshes, same side as geometricNormal
+    Vec3 shadowOrigin;     // where shadow rays start (p, or p lifted on smooth meshes)
     int material = 0;
     // Which primitive and where on it, for the texture coordinates, which
     // are computed only when a texture needs them (textureCoordinates).
