@@ -8,7 +8,7 @@ CMAKE_ARGS ?=
 GENERATOR := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 
 SCENE ?= jsons/showcase.json
-SAMPLES ?= 16
+SAMPLES ?= 9
 OUTPUT ?= output/showcase.png
 
 .PHONY: all deps configure build render test testsuite bench clean

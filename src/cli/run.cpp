@@ -124,9 +124,7 @@ int render(const CommandLine &cl) {
     output.commit();
     double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!cl.quiet) {
-        std::string bad;
-        if (stats.badSamples > 0)
-            bad = ", " + std::to_string(stats.badSamples) + " NaN/Inf samples dropped";
+        std::string bad = ", " + std::to_string(stats.badSamples) + " NaN/Inf samples dropped";
         std::fprintf(stderr, "raytracer: wrote %s: %dx%d, %d spp, %d threads, %.2f s, %.1f Mrays/s%s\n",
                      cl.outputPath.c_str(), scene.camera.width(), scene.camera.height(), cl.samples, stats.threads,
                      total, stats.seconds > 0 ? double(stats.rays) / stats.seconds * 1e-6 : 0.0, bad.c_str());

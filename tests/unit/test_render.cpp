@@ -163,6 +163,45 @@ TEST(ToneMapping, CurvesMatchTheirFormulas) {
     EXPECT_EQ(quantize(-1.0f), 0);
 }
 
+// An integrator that returns NaN for every other sample of the left half of
+// the image: those samples are dropped, counted, and add nothing.
+class PoisonedIntegrator final : public Integrator {
+public:
+    Color radiance(const Scene &, const Ray &ray, SampleContext &context) const override {
+        ++context.rays;
+        bool left = ray.d.x < 0;
+        bool poison = left && (context.rng.next() & 1);
+        return poison ? Color(std::nan(""), 0, 0) : Color(1, 1, 1);
+    }
+};
+
+TEST(RenderLoop, NaNSamplesAreDroppedAndCounted) {
+    Scene scene = loadSceneFromString(R"({"camera": {"width": 8, "height": 4, "position": [0, 0, 0],
+        "lookAt": [0, 0, 1], "upVector": [0, 1, 0], "fov": 40}, "scene": {"shapes": []}})", "nan.json", ".");
+    PoisonedIntegrator integrator;
+    RenderOptions options;
+    options.samplesPerPixel = 64;
+    options.threads = 3;
+    RenderStatistics stats;
+    RgbImage image = render(scene, integrator, options, &stats);
+    EXPECT_GT(stats.badSamples, 0u);
+    EXPECT_LT(stats.badSamples, 16u * 64u);  // about half of the left half's samples
+    EXPECT_EQ(stats.rays, 8u * 4u * 64u);
+    uint64_t dropped = 0;
+    for (int y = 0; y < 4; ++y) {
+        for (int x = 0; x < 8; ++x) {
+            float v = image.at(x, y, 0);
+            EXPECT_TRUE(std::isfinite(v));
+            // Each pixel is the mean with dropped samples counting zero.
+            dropped += uint64_t(std::lround((1.0f - v) * 64));
+            if (x >= 4) {
+                EXPECT_FLOAT_EQ(v, 1.0f);
+            }
+        }
+    }
+    EXPECT_EQ(dropped, stats.badSamples);
+}
+
 // --- reference images ---------------------------------------------------------
 
 void expectMatchesReference(const fs::path &scenePath, const fs::path &referencePath) {
