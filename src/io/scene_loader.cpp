@@ -1,5 +1,6 @@
 #include "raytracer/io/scene_loader.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -236,7 +237,8 @@ private:
             if (it != mtlToScene.end()) return it->second;
             const MtlMaterial &source = mesh.materials[size_t(mtl)];
             Material merged = mergeMaterial(source, base);
-            if (source.texturePath) merged.texture = textureIndex(*source.texturePath, s, "filename");
+            if (source.texturePath)
+                merged.texture = textureIndex(locateMeshTexture(*source.texturePath, path), s, "filename");
             int index = addMaterial(merged);
             mtlToScene[mtl] = index;
             return index;
@@ -331,6 +333,29 @@ private:
         where.fail(key, "file not found: \"" + name + "\" (looked in \"" +
                             (baseDirectory_.empty() ? std::string(".") : baseDirectory_) +
                             "\" and the current directory)");
+    }
+
+    // An MTL's map_Kd as exporters write it: Windows separators, or an
+    // absolute path from the artist's machine. Tries the path as given, with
+    // '/' separators, then the bare file name beside the OBJ, in a textures/
+    // folder beside it, and beside the scene; warns when it had to guess.
+    std::string locateMeshTexture(const std::string &texture, const std::string &objPath) {
+        std::error_code ec;
+        if (fs::exists(texture, ec)) return texture;
+        std::string slashes = texture;
+        std::replace(slashes.begin(), slashes.end(), '\\', '/');
+        if (fs::exists(slashes, ec)) return slashes;
+        fs::path name = fs::path(slashes).filename();
+        fs::path objFolder = fs::path(objPath).parent_path();
+        for (const fs::path &candidate :
+             {objFolder / name, objFolder / "textures" / name, fs::path(baseDirectory_) / name}) {
+            if (fs::exists(candidate, ec)) {
+                warn(diagnostics_.file + ": texture \"" + texture + "\" not found; using \"" +
+                     candidate.lexically_normal().string() + "\"");
+                return candidate.lexically_normal().string();
+            }
+        }
+        return slashes;
     }
 
     // Each texture file is loaded once, however many materials use it.

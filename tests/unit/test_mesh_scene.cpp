@@ -178,6 +178,48 @@ TEST_F(MeshSceneTest, CylinderTextureCoordinates) {
     EXPECT_NEAR(body.y, 0.75, 1e-5);
 }
 
+// What Blender's OBJ exporter writes: o/s statements, quads with v/vt/vn,
+// two usemtl groups, MTL keys we do not use (Ka, Ps, Pc, Pcr, aniso,
+// map_Bump with options) and a texture path with Windows separators.
+TEST_F(MeshSceneTest, BlenderStyleExportLoads) {
+    fs::create_directories(dir_ / "textures");
+    write("textures/wood.ppm", "P3 1 1 255\n200 100 50\n");
+    write("export.mtl",
+          "# Blender 3.6.0 MTL File\nnewmtl Wood\nNs 250.0\nKa 1 1 1\nKd 0.8 0.8 0.8\nKs 0.5 0.5 0.5\nKe 0 0 0\n"
+          "Ni 1.45\nd 1.0\nillum 2\nmap_Kd textures\\wood.ppm\nmap_Bump -bm 1.0 textures/normal.png\n\n"
+          "newmtl Paint\nNs 250\nKd 0.1 0.3 0.8\nKs 0 0 0\nillum 2\nPr 0.5\nPm 0.0\nPs 0.0\nPc 0.0\nPcr 0.03\n"
+          "aniso 0.0\nanisor 0.0\n");
+    write("export.obj",
+          "# Blender 3.6.0\nmtllib export.mtl\no Plane\nv -1 0 1\nv 1 0 1\nv -1 0 -1\nv 1 0 -1\nv 0 1 0\n"
+          "vn 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\ns 0\nusemtl Wood\nf 1/1/1 2/2/1 4/3/1 3/4/1\n"
+          "usemtl Paint\ns 1\nf 1/1/1 5/2/1 2/3/1\n");
+    Scene scene = load(std::string("{") + kCamera + R"(, "scene": {"shapes": [{"type": "mesh", "filename": "export.obj",
+        "material": {"ks": 0.2, "specularexponent": 7}}]}})");
+    ASSERT_EQ(scene.triangles.size(), 3u);
+    ASSERT_EQ(scene.textures.size(), 1u);
+    const Material &wood = scene.materials[size_t(scene.triangleShading[0].material)];
+    const Material &paint = scene.materials[size_t(scene.triangleShading[2].material)];
+    EXPECT_EQ(wood.texture, 0);
+    EXPECT_FLOAT_EQ(wood.ks, 1.0f);           // Ks non-zero -> ks = 1
+    EXPECT_FLOAT_EQ(wood.specularColor.x, 0.5f);
+    EXPECT_FLOAT_EQ(wood.specularExponent, 250.0f);
+    EXPECT_FLOAT_EQ(wood.refractiveIndex, 1.45f);
+    EXPECT_FALSE(wood.isRefractive);          // illum 2
+    EXPECT_FLOAT_EQ(paint.ks, 0.0f);          // Ks 0 -> ks = 0
+    EXPECT_FLOAT_EQ(paint.roughness, 0.5f);   // Pr
+    EXPECT_EQ(paint.diffuseColor, Color(Float(0.1), Float(0.3), Float(0.8)));
+    EXPECT_EQ(paint.texture, -1);
+}
+
+TEST_F(MeshSceneTest, OneTextureFileIsLoadedOnce) {
+    write("tex.ppm", "P3 1 1 255\n10 20 30\n");
+    std::string shape = R"({"type": "sphere", "center": [0, 0, 3], "radius": 0.5, "material": {"texture": "tex.ppm"}})";
+    std::string other = R"({"type": "sphere", "center": [1, 0, 3], "radius": 0.5, "material": {"texture": "./tex.ppm", "kd": 0.5}})";
+    Scene scene = load(std::string("{") + kCamera + R"(, "scene": {"shapes": [)" + shape + "," + shape + "," + other + "]}}");
+    EXPECT_EQ(scene.textures.size(), 1u);
+    EXPECT_EQ(scene.materials.size(), 3u);
+}
+
 TEST_F(MeshSceneTest, MeshErrorsNameTheFileAndLine) {
     write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n");
     std::string scene = std::string("{") + kCamera + R"(, "scene": {"shapes": [{"type": "mesh", "filename": "bad.obj"}]}})";
