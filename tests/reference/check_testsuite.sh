@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Independent check of the TestSuite: every scene without area lights (whose
-# jittered penumbrae differ from any other sampler at 1 sample) is rendered
+# jittered penumbrae differ from any other sampler at 1 sample) or meshes is rendered
 # by the float64 Python reference written from SCENE_FORMAT.md alone, and by
 # raytracer, and the two must pass the coursework comparison.
 #   check_testsuite.sh RAYTRACER IMGDIFF
@@ -18,6 +18,10 @@ trap 'rm -rf "$work"' EXIT
 failed=0 passed=0
 for scene in "$suite"/*.json; do
     name=$(basename "$scene" .json)
+    if grep -q '"mesh"' "$scene"; then
+        echo "$name: skipped (meshes: the reference renders primitives only)"
+        continue
+    fi
     if grep -q '"arealight"' "$scene"; then
         echo "$name: skipped (area light: jittered penumbrae)"
         continue
