@@ -53,6 +53,16 @@ else
     run_case phong_basic "$root/jsons/phong_basic.json" 16 4.8
 fi
 
+echo
+echo "== whole mesh renders (phong, 1 spp) =="
+printf '%-26s %8s %10s %10s %8s\n' scene spp seconds baseline speedup
+if [ -f "$root/../shared/models/bunny.obj" ]; then
+    run_case "bunny_floor (1200x800)" "$root/tests/bench/scenes/bunny_floor.json" 1 1.34
+else
+    echo "bunny_floor: skipped (../shared/models/bunny.obj not present)"
+fi
+run_case "tabletop_3lights (1080p)" "$root/tests/bench/scenes/tabletop_3lights.json" 1 25.4
+
 if [ -x "$raybench" ] && [ -f "$root/tests/bench/meshes.sh" ]; then
     bash "$root/tests/bench/meshes.sh" "$build"
 fi
