@@ -35,6 +35,7 @@ set(RT_GEOMETRY_SOURCES
   src/geometry/sphere.cpp
   src/geometry/cylinder.cpp
   src/geometry/triangle.cpp
+  src/geometry/polygon.cpp
 )
 set(RT_SCENE_SOURCES
   src/scene/camera.cpp
@@ -50,6 +51,7 @@ set(RT_IO_SOURCES
   src/io/image.cpp
   src/io/image_compare.cpp
   src/io/obj_loader.cpp
+  src/io/obj_validation.cpp
 )
 set(RT_RENDER_SOURCES
   src/render/sampler.cpp

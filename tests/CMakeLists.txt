@@ -2,7 +2,9 @@ include(GoogleTest)
 
 # One test program; each file covers one area of the pipeline.
 set(RT_TEST_SOURCES
-  unit/test_intersection.cpp
+  unit/test_sphere.cpp
+  unit/test_triangle.cpp
+  unit/test_cylinder.cpp
   unit/test_camera.cpp
   unit/test_optics.cpp
   unit/test_scene_loader.cpp
@@ -10,6 +12,9 @@ set(RT_TEST_SOURCES
   unit/test_image_compare.cpp
   unit/test_texture.cpp
   unit/test_obj_loader.cpp
+  unit/test_mtl.cpp
+  unit/test_polygon.cpp
+  unit/test_mesh_transform.cpp
   unit/test_render.cpp
   unit/test_mesh_scene.cpp
 )
@@ -22,6 +27,12 @@ target_compile_definitions(raytracer_tests PRIVATE
   RT_IMGDIFF_PATH="$<TARGET_FILE:imgdiff>")
 add_dependencies(raytracer_tests raytracer imgdiff)
 gtest_discover_tests(raytracer_tests DISCOVERY_TIMEOUT 60)
+
+# Thousands of broken variants of valid scenes: a clean error or a render,
+# never a crash or a partial file.
+add_test(NAME Robustness.MutatedScenes
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mutate_scenes.py $<TARGET_FILE:raytracer>
+                 ${CMAKE_SOURCE_DIR}/jsons/area_light.json ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mesh_scene.json)
 
 # TestSuite scenes against the independent float64 Python renderer.
 add_test(NAME IndependentReference.TestSuite

@@ -3,13 +3,13 @@
 // into render triangles.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "raytracer/core/math.h"
+#include "raytracer/geometry/polygon.h"  // triangulatePolygon, used by loadObj
 #include "raytracer/scene/material.h"
 
 namespace rt {
@@ -77,14 +77,5 @@ struct MeshTransform {
 // every triangle's winding inside out, so the winding of each triangle is
 // flipped back: geometric normals keep pointing outward.
 void transformMesh(ObjMesh *mesh, const MeshTransform &transform);
-
-// Ear clipping in the polygon's best-fit plane (Newell normal): concave
-// polygons come out right and every triangle keeps the polygon's winding.
-// Returns corner indices into `polygon`; zero-area pieces are left out.
-// `exact` (optional) is set to false when the polygon crosses itself in
-// that plane (self-intersecting, or a strongly twisted quad) and was clipped
-// approximately, still into polygon.size() - 2 triangles at most.
-std::vector<std::array<uint32_t, 3>> triangulatePolygon(const std::vector<Vec3> &polygon,
-                                                        bool *exact = nullptr);
 
 }  // namespace rt
