@@ -58,6 +58,9 @@ set(RT_RENDER_SOURCES
   src/render/tonemap.cpp
   src/render/binary_integrator.cpp
   src/render/phong_integrator.cpp
+  src/render/bsdf.cpp
+  src/render/light_sampler.cpp
+  src/render/path_integrator.cpp
   src/render/renderer.cpp
 )
 set(RT_CLI_SOURCES

@@ -17,10 +17,11 @@ set(RT_TEST_SOURCES
   unit/test_mesh_transform.cpp
   unit/test_render.cpp
   unit/test_mesh_scene.cpp
+  unit/test_pathtracing.cpp
 )
 
 add_executable(raytracer_tests ${RT_TEST_SOURCES})
-target_link_libraries(raytracer_tests PRIVATE raytracer_lib GTest::gtest GTest::gtest_main)
+target_link_libraries(raytracer_tests PRIVATE raytracer_lib nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(raytracer_tests PRIVATE
   RT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   RT_BINARY_PATH="$<TARGET_FILE:raytracer>"

@@ -88,7 +88,7 @@ std::string formatDuration(double seconds) {
 
 int render(const CommandLine &cl) {
     Scene scene = loadScene(cl.scenePath);
-    std::unique_ptr<Integrator> integrator = makeIntegrator(scene.settings.mode);
+    std::unique_ptr<Integrator> integrator = makeIntegrator(scene);
     TemporaryOutput output(cl.outputPath);
     if (cl.ascii && cl.format != ImageFormat::PPM) warn("--ascii applies only to .ppm output; ignored");
 

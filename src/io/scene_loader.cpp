@@ -1,6 +1,7 @@
 #include "raytracer/io/scene_loader.h"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -66,11 +67,49 @@ public:
         sceneObject.warnUnknownKeys();
         root.warnUnknownKeys();
         if (scene_.materials.empty()) scene_.materials.push_back(Material());
+        if (scene_.settings.mode == RenderMode::PathTracing) preparePathTracing(sceneObject);
         scene_.build();
         return std::move(scene_);
     }
 
 private:
+    // In pathtracing mode an arealight is a visible, opaque, black,
+    // one-sided emitter: two triangles wound so that their geometric normal
+    // is normalize(u x v), with emission = intensity.
+    void preparePathTracing(JsonObject &sceneObject) {
+        for (const Light &light : scene_.lights) {
+            const auto *area = std::get_if<AreaLight>(&light);
+            if (!area) continue;
+            Material emitter;
+            emitter.kd = 0;
+            emitter.ks = 0;
+            emitter.emission = area->intensity;
+            int material = addMaterial(emitter);
+            Vec3 c00 = area->pointAt(0, 0), c10 = area->pointAt(1, 0), c11 = area->pointAt(1, 1),
+                 c01 = area->pointAt(0, 1);
+            for (const auto &corners : {std::array<Vec3, 3>{c00, c10, c11}, std::array<Vec3, 3>{c00, c11, c01}}) {
+                scene_.triangles.push_back(TriangleGeometry::fromVertices(corners[0], corners[1], corners[2]));
+                TriangleShading shading;
+                shading.material = material;
+                scene_.triangleShading.push_back(shading);
+            }
+        }
+        if (!isBlack(scene_.settings.ambient))
+            sceneObject.warnAt("ambientlight", "ignored in pathtracing mode (it is a phong term)");
+        bool warnedEnergy = false, warnedSubsurface = false;
+        for (const Material &m : scene_.materials) {
+            if (!warnedEnergy && m.kd + m.ks > Float(1) + Float(1e-6)) {
+                warn(diagnostics_.file + ": a material has kd + ks > 1, which creates energy in pathtracing mode");
+                warnedEnergy = true;
+            }
+            if (!warnedSubsurface && maxComponent(m.sigmaS) > 0) {
+                warn(diagnostics_.file + ": subsurface scattering (sigma_s) is not implemented yet; "
+                                         "the material renders without its medium");
+                warnedSubsurface = true;
+            }
+        }
+    }
+
     void loadCamera(JsonObject &c) {
         std::string type = lookupName<std::string>(c, "type", "pinhole",
                                                    {{"pinhole", "pinhole"}, {"thinlens", "thinlens"}});

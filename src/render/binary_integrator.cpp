@@ -1,4 +1,3 @@
-#include "raytracer/core/error.h"
 #include "raytracer/render/integrator.h"
 
 namespace rt {
@@ -9,13 +8,13 @@ Color BinaryIntegrator::radiance(const Scene &scene, const Ray &cameraRay, Sampl
     return scene.intersect(cameraRay, kInfinity, &hit) ? Color(1, 0, 0) : Color(0);
 }
 
-std::unique_ptr<Integrator> makeIntegrator(RenderMode mode) {
-    switch (mode) {
+std::unique_ptr<Integrator> makeIntegrator(const Scene &scene) {
+    switch (scene.settings.mode) {
     case RenderMode::Binary: return std::make_unique<BinaryIntegrator>();
     case RenderMode::Phong: return std::make_unique<PhongIntegrator>();
-    case RenderMode::PathTracing: break;
+    case RenderMode::PathTracing: return std::make_unique<PathIntegrator>(scene);
     }
-    throw InputError("rendermode \"pathtracing\" is not implemented in this version (use \"binary\" or \"phong\")");
+    return std::make_unique<PhongIntegrator>();
 }
 
 }  // namespace rt

@@ -30,7 +30,7 @@ protected:
     void write(const std::string &name, const std::string &text) { std::ofstream(dir_ / name) << text; }
     Scene load(const std::string &json) { return loadSceneFromString(json, "test.json", dir_.string()); }
     RgbImage render(const Scene &scene) {
-        auto integrator = makeIntegrator(scene.settings.mode);
+        auto integrator = makeIntegrator(scene);
         RenderOptions options;
         RgbImage radiance = rt::render(scene, *integrator, options, nullptr);
         Rgb8Image bytes = toDisplayImage(radiance, scene.settings, integrator->toneMapped());

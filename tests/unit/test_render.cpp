@@ -36,7 +36,7 @@ RgbImage toUnitImage(const Rgb8Image &image) {
 // Renders a scene file as `raytracer SCENE SAMPLES` would, to 8 bits.
 Rgb8Image renderFile(const fs::path &scenePath, int samples) {
     Scene scene = loadScene(scenePath.string());
-    auto integrator = makeIntegrator(scene.settings.mode);
+    auto integrator = makeIntegrator(scene);
     RenderOptions options;
     options.samplesPerPixel = samples;
     RgbImage radiance = render(scene, *integrator, options, nullptr);
@@ -45,7 +45,7 @@ Rgb8Image renderFile(const fs::path &scenePath, int samples) {
 
 Rgb8Image renderText(const std::string &text, int samples) {
     Scene scene = loadSceneFromString(text, "inline.json", ".");
-    auto integrator = makeIntegrator(scene.settings.mode);
+    auto integrator = makeIntegrator(scene);
     RenderOptions options;
     options.samplesPerPixel = samples;
     RgbImage radiance = render(scene, *integrator, options, nullptr);

@@ -44,8 +44,19 @@ private:
                          const Color &albedo, const Material &m, SampleContext &context) const;
 };
 
-// The integrator for the scene's render mode; throws InputError for a mode
-// this build cannot render.
-std::unique_ptr<Integrator> makeIntegrator(RenderMode mode);
+// Unbiased path tracing with next-event estimation and MIS (SCENE_FORMAT.md,
+// "pathtracing"); converges to Mitsuba 3's `path` integrator.
+class PathIntegrator final : public Integrator {
+public:
+    explicit PathIntegrator(const Scene &scene);
+    ~PathIntegrator() override;
+    Color radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const override;
+
+private:
+    std::unique_ptr<class LightSampler> lights_;
+};
+
+// The integrator for the scene's render mode.
+std::unique_ptr<Integrator> makeIntegrator(const Scene &scene);
 
 }  // namespace rt

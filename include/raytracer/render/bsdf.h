@@ -1,0 +1,59 @@
+// The physically based material model of SCENE_FORMAT.md ("pathtracing") at
+// one surface point: Lambert + GGX microfacet with Schlick Fresnel, a
+// perfect mirror part, a smooth dielectric, and an opacity pass-through.
+// Nori's interface: eval / pdf / sample, all in world space.
+#pragma once
+
+#include "raytracer/scene/material.h"
+
+namespace rt {
+
+struct BsdfSample {
+    Vec3 wi;
+    Color weight;    // f * |cos| / pdf (the path throughput factor)
+    Float pdf = 0;   // solid-angle pdf (of the chosen lobe times its probability)
+    bool delta = false;
+};
+
+// GGX (Trowbridge-Reitz) helpers, exposed for tests. Angles are measured
+// against the unit normal n; alpha = roughness^2 (floored at 1e-3 as Mitsuba).
+namespace ggx {
+Float distribution(Float cosThetaH, Float alpha);
+// Smith masking G1 of the separable form (Walter et al. 2007).
+Float smithG1(Float cosTheta, Float alpha);
+}  // namespace ggx
+
+class SurfaceBsdf {
+public:
+    // `shadingNormal` is unit; it is turned to face `wo` (two-sided BSDFs).
+    // `entering` tells a dielectric which side of its boundary wo is on
+    // (from the outward geometric normal).
+    SurfaceBsdf(const Material &material, const Color &albedo, const Vec3 &shadingNormal, const Vec3 &wo,
+                bool entering);
+
+    // f(wo, wi) |n . wi| of the non-delta lobes.
+    Color eval(const Vec3 &wi) const;
+    // Solid-angle pdf with which sample() returns wi through a non-delta lobe.
+    Float pdf(const Vec3 &wi) const;
+    // u0 picks the lobe, (u1, u2) the direction. False when nothing is sampled.
+    bool sample(Float u0, Float u1, Float u2, BsdfSample *out) const;
+    // Whether light sampling can help (some non-delta lobe has weight).
+    bool hasSmoothLobes() const { return roughProbability_ > 0; }
+
+private:
+    Color evalRough(const Vec3 &wi, Float *pdf) const;
+
+    const Material *m_;
+    Color albedo_;
+    Vec3 n_, t_, b_, wo_;
+    bool entering_;
+    Float alpha_;
+    Color f0_;
+    Float f90_;
+    // Lobe probabilities: pass-through, mirror, dielectric, rough (diffuse +
+    // specular; the split inside the rough part is diffuseShare_).
+    Float passProbability_ = 0, mirrorProbability_ = 0, dielectricProbability_ = 0, roughProbability_ = 0;
+    Float diffuseShare_ = 1;
+};
+
+}  // namespace rt

@@ -1,0 +1,131 @@
+// The path tracer against Mitsuba 3 references (../shared/references), with
+// the three pass thresholds of references/README.md read from its
+// manifest.json, plus the analytic furnace and BSDF checks.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "raytracer/io/image_compare.h"
+#include "raytracer/io/scene_loader.h"
+#include "raytracer/render/bsdf.h"
+#include "raytracer/render/renderer.h"
+
+namespace rt {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kShared = fs::path(RAYTRACER_SOURCE_DIR) / ".." / "shared";
+
+RgbImage renderScene(const fs::path &scene, int spp) {
+    Scene loaded = loadScene(scene.string());
+    auto integrator = makeIntegrator(loaded);
+    RenderOptions options;
+    options.samplesPerPixel = spp;
+    options.seed = 1;
+    return render(loaded, *integrator, options, nullptr);
+}
+
+class MitsubaReference : public ::testing::TestWithParam<std::string> {};
+
+// 256 spp: the README's stronger test (block-8 and mean checks bite there).
+TEST_P(MitsubaReference, ConvergesAt256Samples) {
+    fs::path manifestPath = kShared / "references" / "manifest.json";
+    if (!fs::exists(manifestPath)) GTEST_SKIP() << "../shared/references not present; Mitsuba comparison skipped";
+    nlohmann::json manifest = nlohmann::json::parse(std::ifstream(manifestPath));
+    const nlohmann::json &entry = manifest["scenes"][GetParam()];
+    ASSERT_TRUE(entry.is_object()) << GetParam() << " not in manifest.json";
+    RgbImage test = renderScene(kShared / entry["scene"].get<std::string>(), 256);
+    RgbImage reference = readImage((kShared / entry["reference"].get<std::string>()).string());
+    ConvergenceComparison c = compareConvergence(test, reference, 8);
+    const nlohmann::json &limits = entry["thresholds_256spp"];
+    EXPECT_LE(c.relMSE, limits["relmse_max"].get<double>()) << GetParam();
+    EXPECT_LE(c.blockRelMSE, limits["relmse_block8_max"].get<double>()) << GetParam();
+    EXPECT_LE(c.meanError, limits["mean_ratio_err_max"].get<double>()) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(PathTracing, MitsubaReference,
+                         ::testing::Values("furnace", "cornell_diffuse", "cornell_nbounces2", "cornell_specular",
+                                           "roughness_sweep", "pointlight_falloff", "emissive_mesh", "thinlens"));
+
+// White furnace without ../shared: a diffuse sphere of albedo 0.8 under a
+// uniform white environment is exactly 0.8 everywhere; the background 1.
+TEST(PathTracing, FurnaceIsAnalytic) {
+    Scene scene = loadSceneFromString(R"({"rendermode": "pathtracing", "nbounces": 50,
+      "camera": {"width": 16, "height": 16, "position": [0, 0, -3], "lookAt": [0, 0, 0], "upVector": [0, 1, 0], "fov": 40},
+      "scene": {"backgroundcolor": [1, 1, 1], "shapes": [
+        {"type": "sphere", "center": [0, 0, 0], "radius": 0.8, "material": {"kd": 1, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}}]}})",
+                                      "furnace.json", ".");
+    auto integrator = makeIntegrator(scene);
+    RenderOptions options;
+    options.samplesPerPixel = 64;
+    RgbImage image = render(scene, *integrator, options, nullptr);
+    // Centre pixels see the sphere, corners the background. With RR the
+    // estimate is noisy: 64 samples of a value in [0, ~1.25] -> ~2% error.
+    double sphere = 0;
+    for (int y = 6; y < 10; ++y)
+        for (int x = 6; x < 10; ++x) sphere += image.at(x, y, 1);
+    EXPECT_NEAR(sphere / 16, 0.8, 0.02);
+    EXPECT_FLOAT_EQ(image.at(0, 0, 0), 1.0f);
+}
+
+// The rough lobe's sample() must agree with eval()/pdf(): the sample weight
+// is eval/pdf, a Monte Carlo estimate of the integral of pdf over the sphere
+// equals the acceptance rate, and the albedo is at most 1.
+TEST(PathTracing, RoughBsdfSamplingMatchesPdfAndConservesEnergy) {
+    for (Float roughness : {Float(0.1), Float(0.4), Float(0.9)}) {
+        for (Float metallic : {Float(0), Float(1)}) {
+            Material m;
+            m.kd = Float(0.6);
+            m.ks = Float(0.4);
+            m.roughness = roughness;
+            m.metallic = metallic;
+            Vec3 n(0, 0, 1);
+            Vec3 wo = normalize(Vec3(0.5f, 0.2f, 0.8f));
+            SurfaceBsdf bsdf(m, Color(0.9f, 0.7f, 0.5f), n, wo, true);
+            Rng rng(7, 3);
+            double albedo = 0, pdfIntegral = 0, accepted = 0;
+            const int count = 200000;
+            for (int i = 0; i < count; ++i) {
+                BsdfSample s;
+                if (bsdf.sample(rng.uniform(), rng.uniform(), rng.uniform(), &s)) {
+                    albedo += s.weight.y;
+                    accepted += 1;
+                    Color f = bsdf.eval(s.wi);
+                    EXPECT_NEAR(f.y / bsdf.pdf(s.wi), s.weight.y, 1e-3 * (1 + s.weight.y));
+                }
+                // Uniform sphere direction: integral of pdf = 4 pi E[pdf].
+                Float z = 1 - 2 * rng.uniform(), phi = 2 * kPi * rng.uniform();
+                Float r = std::sqrt(std::max(Float(0), 1 - z * z));
+                pdfIntegral += bsdf.pdf(Vec3(r * std::cos(phi), r * std::sin(phi), z)) * 4 * kPi;
+            }
+            EXPECT_LE(albedo / count, 1.0) << "roughness " << roughness << " metallic " << metallic;
+            EXPECT_GT(albedo / count, 0.2);
+            // Microfacet samples that reflect below the surface are rejected:
+            // the density over the sphere integrates to the fraction of
+            // sample() calls that return a direction.
+            EXPECT_NEAR(pdfIntegral / count, accepted / count, 0.03) << "roughness " << roughness << " metallic " << metallic;
+        }
+    }
+}
+
+TEST(PathTracing, GgxDistributionIsNormalised) {
+    // integral of D(h) cos(theta_h) over the hemisphere = 1.
+    for (Float alpha : {Float(0.05), Float(0.3), Float(0.8)}) {
+        double sum = 0;
+        const int steps = 200000;
+        for (int i = 0; i < steps; ++i) {
+            double cosTheta = (i + 0.5) / steps;
+            sum += ggx::distribution(Float(cosTheta), alpha) * cosTheta * 2 * M_PI / steps;
+        }
+        EXPECT_NEAR(sum, 1.0, 2e-3) << alpha;
+    }
+    EXPECT_FLOAT_EQ(ggx::smithG1(1.0f, 0.5f), 1.0f);
+    EXPECT_LT(ggx::smithG1(0.1f, 0.5f), 1.0f);
+}
+
+}  // namespace
+}  // namespace rt
