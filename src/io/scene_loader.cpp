@@ -96,16 +96,12 @@ private:
         }
         if (!isBlack(scene_.settings.ambient))
             sceneObject.warnAt("ambientlight", "ignored in pathtracing mode (it is a phong term)");
-        bool warnedEnergy = false, warnedSubsurface = false;
+        bool warnedEnergy = false;
         for (const Material &m : scene_.materials) {
-            if (!warnedEnergy && m.kd + m.ks > Float(1) + Float(1e-6)) {
+            bool usesLobes = !m.isRefractive && !m.hasSubsurface();
+            if (!warnedEnergy && usesLobes && m.kd + m.ks > Float(1) + Float(1e-6)) {
                 warn(diagnostics_.file + ": a material has kd + ks > 1, which creates energy in pathtracing mode");
                 warnedEnergy = true;
-            }
-            if (!warnedSubsurface && maxComponent(m.sigmaS) > 0) {
-                warn(diagnostics_.file + ": subsurface scattering (sigma_s) is not implemented yet; "
-                                         "the material renders without its medium");
-                warnedSubsurface = true;
             }
         }
     }

@@ -65,7 +65,7 @@ SurfaceBsdf::SurfaceBsdf(const Material &material, const Color &albedo, const Ve
 
     Float opacity = material.opacity;
     passProbability_ = 1 - opacity;
-    if (material.isRefractive) {
+    if (material.isRefractive || material.hasSubsurface()) {
         dielectricProbability_ = opacity;
         return;
     }

@@ -21,6 +21,26 @@ inline Color emitted(const Material &m, const SurfaceInteraction &si, const Vec3
 
 constexpr int kRussianRouletteDepth = 5;  // Mitsuba's rr_depth
 
+// Henyey-Greenstein phase function sampled about the travel direction d
+// (pbrt-v4 11.3.1): returns a direction with pdf = phase, so weight 1.
+Vec3 sampleHenyeyGreenstein(const Vec3 &d, Float g, Float u1, Float u2) {
+    Float cosTheta;
+    if (std::abs(g) < Float(1e-3)) {
+        cosTheta = 1 - 2 * u1;
+    } else {
+        Float s = (1 - g * g) / (1 - g + 2 * g * u1);
+        cosTheta = clamp((1 + g * g - s * s) / (2 * g), -1, 1);
+    }
+    Float sinTheta = std::sqrt(std::max(Float(0), 1 - cosTheta * cosTheta));
+    Float phi = 2 * kPi * u2;
+    Vec3 t, b;
+    coordinateSystem(d, &t, &b);
+    return normalize(t * (sinTheta * std::cos(phi)) + b * (sinTheta * std::sin(phi)) + d * cosTheta);
+}
+
+Color exp(const Color &c) { return {std::exp(c.x), std::exp(c.y), std::exp(c.z)}; }
+Float average(const Color &c) { return (c.x + c.y + c.z) / 3; }
+
 }  // namespace
 
 PathIntegrator::PathIntegrator(const Scene &scene) : lights_(std::make_unique<LightSampler>(scene)) {}
@@ -35,10 +55,43 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
     Float lastPdf = 0;
     Vec3 lastPoint;
 
+    // The homogeneous medium the path is travelling through (inside a
+    // subsurface material), or none.
+    const Material *medium = nullptr;
+
     for (int depth = 0;; ++depth) {
         ++context.rays;
         Hit hit;
-        if (!scene.intersect(ray, kInfinity, &hit)) {
+        bool found = scene.intersect(ray, kInfinity, &hit);
+        if (medium) {
+            // Volumetric random walk: free flight by one channel's sigma_t,
+            // chosen uniformly; the pdf is the average over channels
+            // (single-scattering-albedo-agnostic spectral MIS, as in pbrt-v4's
+            // hero-wavelength approach but over RGB).
+            Color sigmaT = medium->sigmaA + medium->sigmaS;
+            int channel = std::min(int(rng.uniform() * 3), 2);
+            Float flight = sigmaT[channel] > 0 ? -std::log(1 - rng.uniform()) / sigmaT[channel] : kInfinity;
+            Float boundary = found ? hit.t : kInfinity;
+            if (flight < boundary) {
+                Color transmittance = exp(-sigmaT * flight);
+                Float pdf = average(sigmaT * transmittance);
+                throughput *= medium->sigmaS * transmittance / pdf;
+                if (depth >= maxBounces || !(pdf > 0)) break;
+                Vec3 p = ray.at(flight);
+                ray = Ray{p, sampleHenyeyGreenstein(ray.d, medium->g, rng.uniform(), rng.uniform())};
+                lastWasDelta = true;  // no light sampling inside the medium
+                if (depth + 1 >= kRussianRouletteDepth) {
+                    Float q = std::min(maxComponent(throughput), Float(0.95));
+                    if (rng.uniform() >= q) break;
+                    throughput = throughput / q;
+                }
+                continue;
+            }
+            if (!found) break;  // a medium without a closed boundary
+            Color transmittance = exp(-sigmaT * boundary);
+            throughput *= transmittance / average(transmittance);
+        }
+        if (!found) {
             // Constant environment; it is never light-sampled, so BSDF
             // sampling carries it with full weight.
             result += throughput * scene.settings.background;
@@ -106,6 +159,9 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         if (isBlack(throughput)) break;
         lastWasDelta = bs.delta;
         lastPdf = bs.pdf;
+        // Crossing into a subsurface material starts a medium walk;
+        // leaving it (or reflecting off it from outside) ends one.
+        if (m.hasSubsurface()) medium = dot(bs.wi, si.geometricNormal) < 0 ? &m : nullptr;
         lastPoint = si.p;
         ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
 

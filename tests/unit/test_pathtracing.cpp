@@ -112,6 +112,50 @@ TEST(PathTracing, RoughBsdfSamplingMatchesPdfAndConservesEnergy) {
     }
 }
 
+// Subsurface random walk, index-matched boundary (IOR 1: no Fresnel):
+// (a) a purely absorbing sphere seen through its centre transmits
+//     exp(-sigma_a * 2r) of the white background;
+// (b) a purely scattering sphere (albedo 1) in a white furnace is white:
+//     every path leaves it eventually.
+RgbImage renderMedium(const std::string &sigmaA, const std::string &sigmaS, int spp) {
+    Scene scene = loadSceneFromString(R"({"rendermode": "pathtracing", "nbounces": 400,
+      "camera": {"width": 9, "height": 9, "position": [0, 0, -4], "lookAt": [0, 0, 0], "upVector": [0, 1, 0], "fov": 2},
+      "scene": {"backgroundcolor": [1, 1, 1], "shapes": [
+        {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"kd": 0, "refractiveindex": 1,
+          "sigma_a": )" + sigmaA + R"(, "sigma_s": )" + sigmaS + R"(, "g": 0.3}}]}})",
+                                      "medium.json", ".");
+    auto integrator = makeIntegrator(scene);
+    RenderOptions options;
+    options.samplesPerPixel = spp;
+    return render(scene, *integrator, options, nullptr);
+}
+
+// Mean of the 3x3 pixels around the centre (all see the sphere's middle).
+Color centreMean(const RgbImage &image) {
+    Color mean(0);
+    for (int y = 3; y < 6; ++y)
+        for (int x = 3; x < 6; ++x)
+            for (int c = 0; c < 3; ++c) mean[c] += image.at(x, y, c) / 9;
+    return mean;
+}
+
+// Free-flight sampling makes each path pass or not: with 9 x 4096 paths the
+// standard error is about 0.002, so 0.01 is five of them.
+TEST(PathTracing, AbsorbingMediumFollowsBeerLambert) {
+    Color mean = centreMean(renderMedium("[1, 0.5, 0.25]", "1e-5", 4096));
+    EXPECT_NEAR(mean.x, std::exp(-2.0), 0.01);
+    EXPECT_NEAR(mean.y, std::exp(-1.0), 0.01);
+    EXPECT_NEAR(mean.z, std::exp(-0.5), 0.01);
+}
+
+TEST(PathTracing, ScatteringMediumConservesEnergy) {
+    Color mean = centreMean(renderMedium("0", "[2, 1, 0.5]", 4096));
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean[c], 1.0, 0.03) << "channel " << c;
+    // With absorption the sphere must be darker than the background.
+    Color absorbing = centreMean(renderMedium("0.5", "[2, 1, 0.5]", 1024));
+    for (int c = 0; c < 3; ++c) EXPECT_LT(absorbing[c], 0.9) << "channel " << c;
+}
+
 TEST(PathTracing, GgxDistributionIsNormalised) {
     // integral of D(h) cos(theta_h) over the hemisphere = 1.
     for (Float alpha : {Float(0.05), Float(0.3), Float(0.8)}) {

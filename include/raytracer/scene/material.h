@@ -37,6 +37,8 @@ struct Material {
         return std::sqrt(std::sqrt(Float(2) / (specularExponent + Float(2))));
     }
     bool isEmissive() const { return !isBlack(emission); }
+    // sigma_s > 0: a dielectric boundary around a scattering medium.
+    bool hasSubsurface() const { return maxComponent(sigmaS) > 0; }
 };
 
 }  // namespace rt
