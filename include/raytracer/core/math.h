@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#if defined(__SSE__)
+#include <immintrin.h>
+#endif
 #include <cstdint>
 #include <limits>
 
@@ -68,7 +71,22 @@ inline Vec3 cross(const Vec3 &a, const Vec3 &b) {
 }
 inline Float lengthSquared(const Vec3 &v) { return dot(v, v); }
 inline Float length(const Vec3 &v) { return std::sqrt(dot(v, v)); }
-inline Vec3 normalize(const Vec3 &v) { return v / length(v); }
+
+// 1 / sqrt(x). For float on SSE: the hardware estimate refined by one
+// Newton-Raphson step (relative error ~1e-7, about an ulp), a fraction of
+// the latency of sqrt followed by a divide, which the per-ray normalise
+// pays on every camera and shading ray.
+inline float inverseSqrt(float x) {
+#if defined(__SSE__)
+    float y = _mm_cvtss_f32(_mm_rsqrt_ss(_mm_set_ss(x)));
+    return y * (1.5f - 0.5f * x * y * y);
+#else
+    return 1.0f / std::sqrt(x);
+#endif
+}
+inline double inverseSqrt(double x) { return 1.0 / std::sqrt(x); }
+
+inline Vec3 normalize(const Vec3 &v) { return v * inverseSqrt(dot(v, v)); }
 inline Vec3 min(const Vec3 &a, const Vec3 &b) {
     return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)};
 }
