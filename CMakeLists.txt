@@ -43,6 +43,7 @@ set(RT_SCENE_SOURCES
   src/scene/texture.cpp
 )
 set(RT_ACCEL_SOURCES
+  src/accel/sah_builder.cpp
   src/accel/bvh.cpp
 )
 set(RT_IO_SOURCES

@@ -16,6 +16,7 @@ set(RT_TEST_SOURCES
   unit/test_polygon.cpp
   unit/test_mesh_transform.cpp
   unit/test_render.cpp
+  unit/test_bvh.cpp
   unit/test_mesh_scene.cpp
   unit/test_pathtracing.cpp
 )

@@ -1,162 +1,200 @@
 #include "raytracer/accel/bvh.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace rt {
 
 namespace {
 
-constexpr int kBinCount = 16;
-constexpr int kMaxLeafSize = 4;
-constexpr int kMaxDepth = 56;  // traversal stack holds 64 entries
-// SAH costs relative to one primitive test (pbrt-v4 uses 1/8 for a node
-// visit against 1 for a primitive; Wald et al. 2007 similar).
-constexpr Float kTraversalCost = Float(0.5);
+// Float bounds that contain the Float box even after rounding: one float
+// step outward, which also covers the rounding of v0 + e1 and v0 + e2.
+void toFloatBox(const Aabb &b, BuildPrimitive *p) {
+    for (int a = 0; a < 3; ++a) {
+        p->lo[a] = std::nextafter(float(b.lo[a]), -HUGE_VALF);
+        p->hi[a] = std::nextafter(float(b.hi[a]), HUGE_VALF);
+    }
+}
 
-struct BuildPrimitive {
-    Aabb bounds;
-    Vec3 centroid;
-    uint32_t index;
-};
-
-class Builder {
+// Turns the binary tree into eight-wide nodes, depth first, and packs each
+// leaf's triangles into packets (or its other primitives' ids into a list).
+class Collapser {
 public:
-    Builder(std::vector<BuildPrimitive> &prims, std::vector<BvhNode> &nodes) : prims_(prims), nodes_(nodes) {}
+    Collapser(const std::vector<BinaryNode> &tree, const std::vector<BuildPrimitive> &prims,
+              const std::vector<TriangleGeometry> &triangles, const std::vector<uint32_t> &triangleIds,
+              const std::vector<uint32_t> &otherIds, std::vector<WideNode> *nodes,
+              std::vector<TrianglePacket> *packets, std::vector<uint32_t> *otherList)
+        : tree_(tree), prims_(prims), triangles_(triangles), triangleIds_(triangleIds), otherIds_(otherIds),
+          nodes_(*nodes), packets_(*packets), otherList_(*otherList) {}
 
-    // Builds the subtree over prims_[begin, end) and returns its node index.
-    uint32_t build(size_t begin, size_t end, int depth) {
-        uint32_t nodeIndex = uint32_t(nodes_.size());
-        nodes_.emplace_back();
-        Aabb bounds, centroidBounds;
-        for (size_t i = begin; i < end; ++i) {
-            bounds.extend(prims_[i].bounds);
-            centroidBounds.extend(prims_[i].centroid);
-        }
-        size_t count = end - begin;
-        int axis = centroidBounds.longestAxis();
-        Float extent = centroidBounds.hi[axis] - centroidBounds.lo[axis];
+    // The numbers of wide nodes and packets run() will make, so the arrays
+    // can be allocated once at their final size.
+    void count(size_t *wideNodes, size_t *packets) const {
+        *wideNodes = 1 + (tree_[0].count > 0 ? 0 : countInterior(0));
+        *packets = 0;
+        uint32_t triangleCount = uint32_t(triangles_.size());
+        for (const BinaryNode &n : tree_)
+            if (n.count > 0 && prims_[n.first].item < triangleCount)
+                *packets += (n.count + kPacketWidth - 1) / kPacketWidth;
+    }
 
-        size_t mid = begin;
-        bool makeLeaf = count <= size_t(kMaxLeafSize) || depth >= kMaxDepth;
-        if (!makeLeaf && !(extent > 0)) {
-            // All centroids coincide: SAH cannot separate them; split the
-            // range in half so leaves stay small and the tree shallow.
-            mid = begin + count / 2;
-        } else if (!makeLeaf) {
-            mid = sahSplit(begin, end, bounds, centroidBounds, axis, &makeLeaf);
+    // The root is always an interior wide node, even over a single leaf.
+    void run() {
+        uint32_t root = allocateNode();
+        uint32_t children[kBranching];
+        int count = 0;
+        if (tree_[0].count > 0) {
+            children[count++] = 0;
+        } else {
+            count = gatherChildren(0, children);
         }
-        if (makeLeaf || mid == begin || mid == end) {
-            if (count > 0xFFFF) {  // primitiveCount is 16 bits
-                mid = begin + count / 2;
-            } else {
-                setLeaf(nodeIndex, bounds, begin, count);
-                return nodeIndex;
-            }
-        }
-        build(begin, mid, depth + 1);
-        uint32_t second = build(mid, end, depth + 1);
-        BvhNode &node = nodes_[nodeIndex];
-        setBounds(node, bounds);
-        node.offset = second;
-        node.primitiveCount = 0;
-        node.axis = uint8_t(axis);
-        return nodeIndex;
+        fillNode(root, children, count);
     }
 
 private:
-    // Binned SAH (Wald 2007): returns the partition point, or sets *leaf when
-    // no split is cheaper than testing every primitive.
-    size_t sahSplit(size_t begin, size_t end, const Aabb &bounds, const Aabb &centroidBounds, int axis,
-                    bool *leaf) {
-        struct Bin {
-            Aabb bounds;
-            size_t count = 0;
-        } bins[kBinCount];
-        Float lo = centroidBounds.lo[axis];
-        Float scale = Float(kBinCount) / (centroidBounds.hi[axis] - lo);
-        auto binOf = [&](const BuildPrimitive &p) {
-            int b = int((p.centroid[axis] - lo) * scale);
-            return std::min(std::max(b, 0), kBinCount - 1);
-        };
-        for (size_t i = begin; i < end; ++i) {
-            Bin &bin = bins[binOf(prims_[i])];
-            bin.bounds.extend(prims_[i].bounds);
-            ++bin.count;
-        }
-        // Sweep from the right, then from the left, to cost every split.
-        Float rightArea[kBinCount];
-        size_t rightCount[kBinCount];
-        Aabb acc;
-        size_t n = 0;
-        for (int i = kBinCount - 1; i > 0; --i) {
-            acc.extend(bins[i].bounds);
-            n += bins[i].count;
-            rightArea[i] = acc.surfaceArea();
-            rightCount[i] = n;
-        }
-        acc = Aabb();
-        n = 0;
-        Float bestCost = kInfinity;
-        int bestSplit = -1;
-        for (int i = 0; i < kBinCount - 1; ++i) {
-            acc.extend(bins[i].bounds);
-            n += bins[i].count;
-            if (n == 0 || rightCount[i + 1] == 0) continue;
-            Float cost = acc.surfaceArea() * Float(n) + rightArea[i + 1] * Float(rightCount[i + 1]);
-            if (cost < bestCost) {
-                bestCost = cost;
-                bestSplit = i;
+    static float area(const BinaryNode &n) {
+        float dx = n.hi[0] - n.lo[0], dy = n.hi[1] - n.lo[1], dz = n.hi[2] - n.lo[2];
+        return dx * dy + dy * dz + dz * dx;
+    }
+
+    // The up to eight descendants of an interior node that become its wide
+    // children: repeatedly open the interior child of largest surface area
+    // (Wald et al. 2008; Embree's BVH8 builder does the same).
+    int gatherChildren(uint32_t node, uint32_t *children) const {
+        int count = 0;
+        children[count++] = tree_[node].first;
+        children[count++] = tree_[node].first + 1;
+        while (count < kBranching) {
+            int widest = -1;
+            float widestArea = -1;
+            for (int i = 0; i < count; ++i) {
+                const BinaryNode &c = tree_[children[i]];
+                if (c.count == 0 && area(c) > widestArea) {
+                    widestArea = area(c);
+                    widest = i;
+                }
             }
+            if (widest < 0) break;
+            uint32_t opened = children[widest];
+            children[widest] = tree_[opened].first;
+            children[count++] = tree_[opened].first + 1;
         }
-        Float area = bounds.surfaceArea();
-        Float splitCost = kTraversalCost + (area > 0 ? bestCost / area : 0);
-        size_t count = end - begin;
-        if (bestSplit < 0 || (count <= 2 * size_t(kMaxLeafSize) && splitCost >= Float(count))) {
-            *leaf = true;
-            return begin;
-        }
-        auto it = std::partition(prims_.begin() + long(begin), prims_.begin() + long(end),
-                                 [&](const BuildPrimitive &p) { return binOf(p) <= bestSplit; });
-        return size_t(it - prims_.begin());
+        return count;
     }
 
-    static void setBounds(BvhNode &node, const Aabb &b) {
-        for (int i = 0; i < 3; ++i) {
-            // Round outward so a double build never shrinks a box.
-            node.lo[i] = float(b.lo[i]);
-            node.hi[i] = float(b.hi[i]);
-            if (Float(node.lo[i]) > b.lo[i]) node.lo[i] = std::nextafter(node.lo[i], -HUGE_VALF);
-            if (Float(node.hi[i]) < b.hi[i]) node.hi[i] = std::nextafter(node.hi[i], HUGE_VALF);
+    // Wide nodes below binary node `node` (excluding its own).
+    size_t countInterior(uint32_t node) const {
+        uint32_t children[kBranching];
+        int n = gatherChildren(node, children);
+        size_t total = 0;
+        for (int i = 0; i < n; ++i)
+            if (tree_[children[i]].count == 0) total += 1 + countInterior(children[i]);
+        return total;
+    }
+
+    uint32_t allocateNode() {
+        nodes_.emplace_back();
+        WideNode &n = nodes_.back();
+        for (int i = 0; i < kBranching; ++i) {
+            for (int a = 0; a < 3; ++a) {
+                n.bounds[2 * a][i] = HUGE_VALF;
+                n.bounds[2 * a + 1][i] = -HUGE_VALF;
+            }
+            n.child[i] = kEmptyLeaf;
+        }
+        return uint32_t(nodes_.size() - 1);
+    }
+
+    void fillNode(uint32_t wide, const uint32_t *children, int count) {
+        for (int i = 0; i < count; ++i) {
+            const BinaryNode &c = tree_[children[i]];
+            {
+                WideNode &n = nodes_[wide];
+                for (int a = 0; a < 3; ++a) {
+                    n.bounds[2 * a][i] = c.lo[a];
+                    n.bounds[2 * a + 1][i] = c.hi[a];
+                }
+            }
+            NodeRef ref = c.count > 0 ? emitLeaf(c) : NodeRef(emitInterior(children[i]));
+            nodes_[wide].child[i] = ref;  // nodes_ may have grown: index again
         }
     }
 
-    void setLeaf(uint32_t nodeIndex, const Aabb &bounds, size_t begin, size_t count) {
-        BvhNode &node = nodes_[nodeIndex];
-        setBounds(node, bounds);
-        node.offset = uint32_t(begin);
-        node.primitiveCount = uint16_t(count);
-        node.axis = 0;
+    uint32_t emitInterior(uint32_t node) {
+        uint32_t wide = allocateNode();
+        uint32_t children[kBranching];
+        int count = gatherChildren(node, children);
+        fillNode(wide, children, count);
+        return wide;
     }
 
-    std::vector<BuildPrimitive> &prims_;
-    std::vector<BvhNode> &nodes_;
+    NodeRef emitLeaf(const BinaryNode &leaf) {
+        uint32_t triangleCount = uint32_t(triangles_.size());
+        bool other = prims_[leaf.first].item >= triangleCount;
+        if (other) {
+            uint32_t begin = uint32_t(otherList_.size());
+            for (uint32_t i = leaf.first; i < leaf.first + leaf.count; ++i)
+                otherList_.push_back(otherIds_[prims_[i].item - triangleCount]);
+            return makeLeaf(true, begin, leaf.count);
+        }
+        uint32_t begin = uint32_t(packets_.size());
+        for (uint32_t i = 0; i < leaf.count; i += kPacketWidth) {
+            TrianglePacket packet;
+            // Unused lanes: zero edges (det = 0) are never hit.
+            TriangleGeometry empty{Vec3(0), Vec3(0), Vec3(0)};
+            for (int lane = 0; lane < kPacketWidth; ++lane) {
+                if (i + uint32_t(lane) < leaf.count) {
+                    uint32_t item = prims_[leaf.first + i + uint32_t(lane)].item;
+                    packet.set(lane, triangles_[item], triangleIds_[item]);
+                } else {
+                    packet.set(lane, empty, packet.id[0]);
+                }
+            }
+            packets_.push_back(packet);
+        }
+        return makeLeaf(false, begin, uint32_t(packets_.size()) - begin);
+    }
+
+    const std::vector<BinaryNode> &tree_;
+    const std::vector<BuildPrimitive> &prims_;
+    const std::vector<TriangleGeometry> &triangles_;
+    const std::vector<uint32_t> &triangleIds_;
+    const std::vector<uint32_t> &otherIds_;
+    std::vector<WideNode> &nodes_;
+    std::vector<TrianglePacket> &packets_;
+    std::vector<uint32_t> &otherList_;
 };
 
 }  // namespace
 
-void Bvh::build(const std::vector<Aabb> &bounds) {
-    nodes_.clear();
-    order_.clear();
-    if (bounds.empty()) return;
-    std::vector<BuildPrimitive> prims;
-    prims.reserve(bounds.size());
-    for (size_t i = 0; i < bounds.size(); ++i) prims.push_back({bounds[i], bounds[i].centroid(), uint32_t(i)});
-    nodes_.reserve(2 * bounds.size());
-    Builder(prims, nodes_).build(0, prims.size(), 0);
-    nodes_.shrink_to_fit();
-    order_.reserve(prims.size());
-    for (const BuildPrimitive &p : prims) order_.push_back(p.index);
+void Bvh::build(const std::vector<TriangleGeometry> &triangles, const std::vector<uint32_t> &triangleIds,
+                const std::vector<Aabb> &otherBounds, const std::vector<uint32_t> &otherIds) {
+    nodes_ = {};
+    packets_ = {};
+    otherIds_ = {};
+    size_t count = triangles.size() + otherBounds.size();
+    if (count == 0) return;
+    std::vector<BuildPrimitive> prims(count);
+    for (size_t i = 0; i < triangles.size(); ++i) {
+        toFloatBox(triangles[i].bounds(), &prims[i]);
+        prims[i].item = uint32_t(i);
+    }
+    for (size_t i = 0; i < otherBounds.size(); ++i) {
+        BuildPrimitive &p = prims[triangles.size() + i];
+        toFloatBox(otherBounds[i], &p);
+        p.item = uint32_t(triangles.size() + i);
+    }
+    std::vector<BinaryNode> tree = buildSahTree(prims, uint32_t(triangles.size()));
+
+    Collapser collapser(tree, prims, triangles, triangleIds, otherIds, &nodes_, &packets_, &otherIds_);
+    size_t nodeCount, packetCount;
+    collapser.count(&nodeCount, &packetCount);
+    nodes_.reserve(nodeCount);
+    packets_.reserve(packetCount);
+    otherIds_.reserve(otherBounds.size());
+    collapser.run();
+    assert(nodes_.size() == nodeCount && packets_.size() == packetCount);
 }
 
 }  // namespace rt

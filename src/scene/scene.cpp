@@ -11,26 +11,23 @@ void areaLightGrid(int samples, int *columns, int *rows) {
 }
 
 void Scene::build() {
-    std::vector<Aabb> bounds;
-    std::vector<uint32_t> ids;
-    bounds.reserve(triangles.size() + spheres.size() + cylinders.size());
-    ids.reserve(bounds.capacity());
-    for (size_t i = 0; i < triangles.size(); ++i) {
-        bounds.push_back(triangles[i].bounds());
-        ids.push_back(makePrimitiveId(PrimitiveKind::Triangle, uint32_t(i)));
-    }
+    std::vector<uint32_t> triangleIds(triangles.size());
+    for (size_t i = 0; i < triangles.size(); ++i)
+        triangleIds[i] = makePrimitiveId(PrimitiveKind::Triangle, uint32_t(i));
+    std::vector<Aabb> otherBounds;
+    std::vector<uint32_t> otherIds;
+    otherBounds.reserve(spheres.size() + cylinders.size());
+    otherIds.reserve(otherBounds.capacity());
     for (size_t i = 0; i < spheres.size(); ++i) {
-        bounds.push_back(spheres[i].bounds());
-        ids.push_back(makePrimitiveId(PrimitiveKind::Sphere, uint32_t(i)));
+        otherBounds.push_back(spheres[i].bounds());
+        otherIds.push_back(makePrimitiveId(PrimitiveKind::Sphere, uint32_t(i)));
     }
     for (size_t i = 0; i < cylinders.size(); ++i) {
-        bounds.push_back(cylinders[i].bounds());
-        ids.push_back(makePrimitiveId(PrimitiveKind::Cylinder, uint32_t(i)));
+        otherBounds.push_back(cylinders[i].bounds());
+        otherIds.push_back(makePrimitiveId(PrimitiveKind::Cylinder, uint32_t(i)));
     }
-    bvh_.build(bounds);
-    primitives_.clear();
-    primitives_.reserve(ids.size());
-    for (uint32_t i : bvh_.primitiveOrder()) primitives_.push_back(ids[i]);
+    bvh_.build(triangles, triangleIds, otherBounds, otherIds);
+    primitiveCount_ = triangles.size() + otherBounds.size();
 
     hasTranslucent_ = false;
     for (const Material &m : materials) hasTranslucent_ |= m.opacity < 1;
@@ -50,27 +47,15 @@ inline bool Scene::intersectPrimitive(uint32_t id, const Ray &ray, Float tMax, H
 }
 
 bool Scene::intersect(const Ray &ray, Float tMax, Hit *hit) const {
-    bool found = false;
-    bvh_.traverseClosest(ray, tMax, [&](uint32_t first, uint32_t count, Float &limit) {
-        for (uint32_t i = first; i < first + count; ++i) {
-            Hit candidate;
-            if (intersectPrimitive(primitives_[i], ray, limit, &candidate)) {
-                candidate.primitive = primitives_[i];
-                *hit = candidate;
-                limit = candidate.t;
-                found = true;
-            }
-        }
+    return bvh_.intersect(ray, tMax, hit, [this](uint32_t id, const Ray &r, Float limit, Hit *candidate) {
+        return intersectPrimitive(id, r, limit, candidate);
     });
-    return found;
 }
 
 bool Scene::occluded(const Ray &ray, Float tMax) const {
-    return bvh_.traverseAny(ray, tMax, [&](uint32_t first, uint32_t count) {
+    return bvh_.occluded(ray, tMax, [this](uint32_t id, const Ray &r, Float limit) {
         Hit scratch;
-        for (uint32_t i = first; i < first + count; ++i)
-            if (intersectPrimitive(primitives_[i], ray, tMax, &scratch)) return true;
-        return false;
+        return intersectPrimitive(id, r, limit, &scratch);
     });
 }
 
@@ -88,15 +73,14 @@ Color Scene::transmittance(const Ray &ray, Float tMax) const {
     if (!hasTranslucent_) return occluded(ray, tMax) ? Color(0) : Color(1);
     // Most shadow rays meet an opaque surface: find that with the early-exit
     // query first, ignoring translucent surfaces.
-    bool blocked = bvh_.traverseAny(ray, tMax, [&](uint32_t first, uint32_t count) {
-        Hit scratch;
-        for (uint32_t i = first; i < first + count; ++i) {
-            uint32_t id = primitives_[i];
-            if (materials[size_t(primitiveMaterial(id))].opacity < 1) continue;
-            if (intersectPrimitive(id, ray, tMax, &scratch)) return true;
-        }
-        return false;
-    });
+    auto opaque = [this](uint32_t id) { return materials[size_t(primitiveMaterial(id))].opacity >= 1; };
+    bool blocked = bvh_.occluded(
+        ray, tMax,
+        [&](uint32_t id, const Ray &r, Float limit) {
+            Hit scratch;
+            return opaque(id) && intersectPrimitive(id, r, limit, &scratch);
+        },
+        opaque);
     if (blocked) return Color(0);
     // Walk from surface to surface; each partly transparent one passes
     // (1 - opacity) * transmissionfilter of the light.

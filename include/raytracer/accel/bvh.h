@@ -1,140 +1,213 @@
-// Bounding volume hierarchy over any primitives given by their boxes:
-// binned SAH build, flattened depth-first into 32-byte nodes, traversed
-// near-child-first with a fixed stack (pbrt-v4, aggregates.cpp).
+// One bounding volume hierarchy over every primitive of the scene: a binned
+// SAH binary tree (sah_builder.h) collapsed into eight-wide nodes
+// (wide_node.h), triangles packed four to a leaf packet (triangle_packet.h).
+// Traversal visits the children a ray enters nearest first, with a fixed
+// stack; shadow rays stop at the first hit. Spheres and cylinders live in
+// the same tree, in leaves of their own, intersected through the caller's
+// function: no virtual call anywhere.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
+#include "raytracer/accel/sah_builder.h"
+#include "raytracer/accel/triangle_packet.h"
+#include "raytracer/accel/wide_node.h"
 #include "raytracer/core/ray.h"
 #include "raytracer/geometry/aabb.h"
+#include "raytracer/geometry/hit.h"
+#include "raytracer/geometry/triangle.h"
 
 namespace rt {
 
-struct BvhNode {
-    float lo[3];
-    // Leaf: index of its first primitive in primitiveOrder().
-    // Interior: index of the second child (the first follows this node).
-    uint32_t offset;
-    float hi[3];
-    uint16_t primitiveCount;  // 0 for an interior node
-    uint8_t axis;             // interior: split axis, for near-child-first
-    uint8_t pad;
-};
-static_assert(sizeof(BvhNode) == 32, "BvhNode should stay one half cache line");
-
-// The slab test's precomputed reciprocals for one ray.
-struct RayBoxTest {
-    Vec3 o, invD;
-    int negative[3];
-    explicit RayBoxTest(const Ray &ray) : o(ray.o), invD(Float(1) / ray.d.x, Float(1) / ray.d.y, Float(1) / ray.d.z) {
-        negative[0] = invD.x < 0;
-        negative[1] = invD.y < 0;
-        negative[2] = invD.z < 0;
-    }
-    bool hits(const BvhNode &node, Float tMax) const {
-        const float *bx = negative[0] ? node.hi : node.lo;
-        const float *ex = negative[0] ? node.lo : node.hi;
-        Float t0 = (Float(bx[0]) - o.x) * invD.x, t1 = (Float(ex[0]) - o.x) * invD.x;
-        const float *by = negative[1] ? node.hi : node.lo;
-        const float *ey = negative[1] ? node.lo : node.hi;
-        Float ty0 = (Float(by[1]) - o.y) * invD.y, ty1 = (Float(ey[1]) - o.y) * invD.y;
-        const float *bz = negative[2] ? node.hi : node.lo;
-        const float *ez = negative[2] ? node.lo : node.hi;
-        Float tz0 = (Float(bz[2]) - o.z) * invD.z, tz1 = (Float(ez[2]) - o.z) * invD.z;
-        // Widen the far ends by 2 gamma(3) so rounding never loses a box
-        // (pbrt-v4 Bounds3::IntersectP).
-        constexpr Float kWiden = 1 + 2 * Float(3) * std::numeric_limits<Float>::epsilon();
-        t1 *= kWiden;
-        ty1 *= kWiden;
-        tz1 *= kWiden;
-        // NaN-safe min/max: a 0 * inf slab is ignored rather than poisoning.
-        Float tEnter = std::max(std::max(t0, ty0), std::max(tz0, Float(0)));
-        Float tExit = std::min(std::min(t1, ty1), std::min(tz1, tMax));
-        return tEnter <= tExit;
-    }
+struct AcceptAll {
+    bool operator()(uint32_t) const { return true; }
 };
 
 class Bvh {
 public:
-    // Builds over the given boxes (primitive i has bounds[i]).
-    void build(const std::vector<Aabb> &bounds);
+    // Triangle i reports triangleIds[i] as Hit::primitive; the other
+    // primitives are known by their boxes and reported as otherIds[i].
+    void build(const std::vector<TriangleGeometry> &triangles, const std::vector<uint32_t> &triangleIds,
+               const std::vector<Aabb> &otherBounds, const std::vector<uint32_t> &otherIds);
 
-    const std::vector<BvhNode> &nodes() const { return nodes_; }
-    // Primitive indices in leaf order; a leaf covers
-    // primitiveOrder()[offset .. offset + primitiveCount).
-    const std::vector<uint32_t> &primitiveOrder() const { return order_; }
     bool empty() const { return nodes_.empty(); }
+    const std::vector<WideNode> &nodes() const { return nodes_; }
+    const std::vector<TrianglePacket> &packets() const { return packets_; }
+    const std::vector<uint32_t> &otherIds() const { return otherIds_; }
+    // Nodes, triangle packets and other-primitive ids: what traversal reads.
+    size_t memoryBytes() const {
+        return nodes_.size() * sizeof(WideNode) + packets_.size() * sizeof(TrianglePacket) +
+               otherIds_.size() * sizeof(uint32_t);
+    }
 
-    // Closest-hit traversal. `leaf(first, count, tMax)` tests primitives
-    // [first, first + count) of primitiveOrder(), may shrink tMax, and
-    // returns whether it found a closer hit.
-    template <typename LeafFn>
-    void traverseClosest(const Ray &ray, Float &tMax, LeafFn &&leaf) const;
-    // Any-hit traversal: stops when `leaf(first, count)` returns true.
-    template <typename LeafFn>
-    bool traverseAny(const Ray &ray, Float tMax, LeafFn &&leaf) const;
+    // Closest hit with 0 < t < tMax; fills t, b1, b2 and primitive.
+    // `other(id, ray, tMax, &hit)` intersects a non-triangle primitive: it
+    // returns whether it found a hit with t < tMax and writes hit.t (and b1,
+    // b2 as the primitive defines them).
+    template <typename OtherFn>
+    bool intersect(const Ray &ray, Float tMax, Hit *hit, OtherFn &&other) const;
+
+    // Whether anything is hit with 0 < t < tMax. `other(id, ray, tMax)`
+    // tests a non-triangle primitive; `accept(id)` can rule a hit triangle
+    // out (transmittance skips translucent ones).
+    template <typename OtherFn, typename AcceptFn = AcceptAll>
+    bool occluded(const Ray &ray, Float tMax, OtherFn &&other, AcceptFn &&accept = AcceptAll()) const;
 
 private:
-    std::vector<BvhNode> nodes_;
-    std::vector<uint32_t> order_;
+    static constexpr int kStackSize = (kBranching - 1) * kMaxTreeDepth + 1;
+    struct StackEntry {
+        NodeRef ref;
+        Float tNear;
+    };
+
+    // Walks the tree, nearest child first when kOrdered. `leaf(ref, &tMax)`
+    // handles a leaf and may shrink tMax; traversal stops when it returns true.
+    template <bool kOrdered, typename LeafFn>
+    void traverse(const Ray &ray, Float tMax, LeafFn &&leaf) const;
+
+    // A stacked child is visited later; asking for its first four cache
+    // lines now hides part of the miss (measured: bounce rays ~3% faster).
+    void prefetch(NodeRef ref) const {
+#ifdef RT_BVH_SSE
+        const char *p;
+        if (!isLeaf(ref)) {
+            p = reinterpret_cast<const char *>(&nodes_[ref]);
+        } else if (!isOtherLeaf(ref)) {
+            p = reinterpret_cast<const char *>(&packets_[leafBegin(ref)]);
+        } else {
+            return;
+        }
+        for (int line = 0; line < 4; ++line) _mm_prefetch(p + 64 * line, _MM_HINT_T0);
+#else
+        (void)ref;
+#endif
+    }
+
+    std::vector<WideNode> nodes_;  // root at 0
+    std::vector<TrianglePacket> packets_;
+    std::vector<uint32_t> otherIds_;
 };
 
-template <typename LeafFn>
-void Bvh::traverseClosest(const Ray &ray, Float &tMax, LeafFn &&leaf) const {
+template <bool kOrdered, typename LeafFn>
+void Bvh::traverse(const Ray &ray, Float tMax, LeafFn &&leaf) const {
     if (nodes_.empty()) return;
-    RayBoxTest box(ray);
-    uint32_t stack[64];
+    const NodeRay nodeRay(ray);
+    StackEntry stack[kStackSize];
     int top = 0;
-    uint32_t current = 0;
+    Float limit = tMax * kBoxWiden;
+    alignas(32) Float tNear[kBranching];
+    NodeRef current = 0;
     for (;;) {
-        const BvhNode &node = nodes_[current];
-        if (box.hits(node, tMax)) {
-            if (node.primitiveCount > 0) {
-                leaf(node.offset, node.primitiveCount, tMax);
-                if (top == 0) break;
-                current = stack[--top];
-            } else if (box.negative[node.axis]) {
-                stack[top++] = current + 1;
-                current = node.offset;
-            } else {
-                stack[top++] = node.offset;
-                current = current + 1;
+        // Descend to a leaf, stacking the farther children.
+        bool descending = true;
+        while (!isLeaf(current)) {
+            const WideNode &node = nodes_[current];
+            uint32_t mask = nodeRay.hits(node, limit, tNear);
+            if (mask == 0) {
+                descending = false;
+                break;
             }
-        } else {
-            if (top == 0) break;
-            current = stack[--top];
+            int first = countTrailingZeros(mask);
+            mask &= mask - 1;
+            if (mask == 0) {
+                current = node.child[first];
+                continue;
+            }
+            if (!kOrdered) {
+                // Any hit will do: no sorting, the first child goes first.
+                // (Prefetching here measured slower: many stacked children
+                // are never visited once a hit is found.)
+                for (; mask; mask &= mask - 1) {
+                    int i = countTrailingZeros(mask);
+                    stack[top++] = {node.child[i], tNear[i]};
+                }
+                current = node.child[first];
+                continue;
+            }
+            int second = countTrailingZeros(mask);
+            mask &= mask - 1;
+            if (mask == 0) {
+                if (tNear[first] > tNear[second]) std::swap(first, second);
+                stack[top++] = {node.child[second], tNear[second]};
+                prefetch(node.child[second]);
+                current = node.child[first];
+                continue;
+            }
+            // Three or more: stack them all, sorted so the nearest is on top.
+            int base = top;
+            stack[top++] = {node.child[first], tNear[first]};
+            stack[top++] = {node.child[second], tNear[second]};
+            for (; mask; mask &= mask - 1) {
+                int i = countTrailingZeros(mask);
+                stack[top++] = {node.child[i], tNear[i]};
+            }
+            for (int i = base; i < top; ++i) prefetch(stack[i].ref);
+            for (int i = base + 1; i < top; ++i) {
+                StackEntry e = stack[i];
+                int j = i;
+                for (; j > base && stack[j - 1].tNear < e.tNear; --j) stack[j] = stack[j - 1];
+                stack[j] = e;
+            }
+            current = stack[--top].ref;
+        }
+        if (descending) {
+            if (leaf(current, &tMax)) return;
+            limit = tMax * kBoxWiden;
+        }
+        // Pop the nearest stacked child that may still hold a closer hit.
+        for (;;) {
+            if (top == 0) return;
+            const StackEntry &e = stack[--top];
+            if (e.tNear <= limit) {
+                current = e.ref;
+                break;
+            }
         }
     }
 }
 
-template <typename LeafFn>
-bool Bvh::traverseAny(const Ray &ray, Float tMax, LeafFn &&leaf) const {
-    if (nodes_.empty()) return false;
-    RayBoxTest box(ray);
-    uint32_t stack[64];
-    int top = 0;
-    uint32_t current = 0;
-    for (;;) {
-        const BvhNode &node = nodes_[current];
-        if (box.hits(node, tMax)) {
-            if (node.primitiveCount > 0) {
-                if (leaf(node.offset, node.primitiveCount)) return true;
-                if (top == 0) break;
-                current = stack[--top];
-            } else if (box.negative[node.axis]) {
-                stack[top++] = current + 1;
-                current = node.offset;
-            } else {
-                stack[top++] = node.offset;
-                current = current + 1;
+template <typename OtherFn>
+bool Bvh::intersect(const Ray &ray, Float tMax, Hit *hit, OtherFn &&other) const {
+    const PacketRay packetRay(ray);
+    bool found = false;
+    traverse<true>(ray, tMax, [&](NodeRef ref, Float *limit) {
+        uint32_t begin = leafBegin(ref), end = begin + leafCount(ref);
+        if (isOtherLeaf(ref)) {
+            for (uint32_t i = begin; i < end; ++i) {
+                Hit candidate;
+                if (other(otherIds_[i], ray, *limit, &candidate)) {
+                    candidate.primitive = otherIds_[i];
+                    *hit = candidate;
+                    *limit = candidate.t;
+                    found = true;
+                }
             }
         } else {
-            if (top == 0) break;
-            current = stack[--top];
+            for (uint32_t i = begin; i < end; ++i)
+                found |= intersectPacket(packets_[i], packetRay, *limit, hit, AcceptAll());
         }
-    }
-    return false;
+        return false;
+    });
+    return found;
+}
+
+template <typename OtherFn, typename AcceptFn>
+bool Bvh::occluded(const Ray &ray, Float tMax, OtherFn &&other, AcceptFn &&accept) const {
+    const PacketRay packetRay(ray);
+    bool blocked = false;
+    traverse<false>(ray, tMax, [&](NodeRef ref, Float *limit) {
+        uint32_t begin = leafBegin(ref), end = begin + leafCount(ref);
+        if (isOtherLeaf(ref)) {
+            for (uint32_t i = begin; i < end; ++i)
+                if (other(otherIds_[i], ray, *limit)) return blocked = true;
+        } else {
+            for (uint32_t i = begin; i < end; ++i)
+                if (occludesPacket(packets_[i], packetRay, *limit, accept)) return blocked = true;
+        }
+        return false;
+    });
+    return blocked;
 }
 
 }  // namespace rt

@@ -86,16 +86,17 @@ public:
     // The texture-or-diffuse colour C of the spec at this point.
     Color surfaceColor(const SurfaceInteraction &si) const;
 
-    size_t primitiveCount() const { return primitives_.size(); }
+    size_t primitiveCount() const { return primitiveCount_; }
     const Bvh &bvh() const { return bvh_; }
 
 private:
+    // One primitive, whatever its kind; the BVH calls it for spheres and
+    // cylinders (triangles it tests itself, four at a time).
     bool intersectPrimitive(uint32_t id, const Ray &ray, Float tMax, Hit *hit) const;
     int primitiveMaterial(uint32_t id) const;
 
     Bvh bvh_;
-    // Primitive ids in BVH leaf order.
-    std::vector<uint32_t> primitives_;
+    size_t primitiveCount_ = 0;
     bool hasTranslucent_ = false;
 };
 

@@ -1,0 +1,316 @@
+// The BVH against brute force: every primitive tested with its own scalar
+// intersector, on random rays over triangle soups, a tessellated sphere, a
+// grid of coplanar shared-edge triangles and mixed scenes of spheres,
+// cylinders and triangles. Closest hit and shadow (any-hit) answers must
+// agree; rays start inside and outside the boxes, run parallel to the axes,
+// and have very long and very short tMax.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "raytracer/accel/bvh.h"
+#include "raytracer/scene/scene.h"
+
+namespace rt {
+namespace {
+
+// What the BVH must reproduce: the first of the closest hits in array order.
+struct BruteForce {
+    const Scene &scene;
+
+    bool intersect(const Ray &ray, Float tMax, Hit *hit) const {
+        bool found = false;
+        auto consider = [&](bool hitIt, const Hit &candidate, uint32_t id) {
+            if (!hitIt) return;
+            *hit = candidate;
+            hit->primitive = id;
+            tMax = candidate.t;
+            found = true;
+        };
+        for (size_t i = 0; i < scene.triangles.size(); ++i) {
+            Hit c;
+            bool h = scene.triangles[i].intersect(ray, tMax, &c.t, &c.b1, &c.b2);
+            consider(h, c, makePrimitiveId(PrimitiveKind::Triangle, uint32_t(i)));
+        }
+        for (size_t i = 0; i < scene.spheres.size(); ++i) {
+            Hit c;
+            bool h = scene.spheres[i].intersect(ray, tMax, &c.t);
+            consider(h, c, makePrimitiveId(PrimitiveKind::Sphere, uint32_t(i)));
+        }
+        for (size_t i = 0; i < scene.cylinders.size(); ++i) {
+            Hit c;
+            bool h = scene.cylinders[i].intersect(ray, tMax, &c.t, &c.b1);
+            consider(h, c, makePrimitiveId(PrimitiveKind::Cylinder, uint32_t(i)));
+        }
+        return found;
+    }
+};
+
+Aabb sceneBounds(const Scene &scene) {
+    Aabb b;
+    for (const TriangleGeometry &t : scene.triangles) b.extend(t.bounds());
+    for (const Sphere &s : scene.spheres) b.extend(s.bounds());
+    for (const Cylinder &c : scene.cylinders) b.extend(c.bounds());
+    return b;
+}
+
+struct RayCase {
+    Ray ray;
+    Float tMax;
+};
+
+// Origins in (and a little around) the scene's box; directions uniform,
+// one in five with one or two components exactly zero (either sign); tMax
+// infinite, huge, moderate or very short.
+std::vector<RayCase> randomRays(const Aabb &bounds, int count, uint32_t seed, Float planeY = kInfinity) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> unit(0, 1);
+    Vec3 lo = bounds.lo - bounds.diagonal() * Float(0.25), extent = bounds.diagonal() * Float(1.5);
+    Float diagonal = length(bounds.diagonal());
+    std::vector<RayCase> rays;
+    rays.reserve(size_t(count));
+    for (int i = 0; i < count; ++i) {
+        RayCase c;
+        c.ray.o = lo + extent * Vec3(Float(unit(rng)), Float(unit(rng)), Float(unit(rng)));
+        Vec3 d;
+        do {
+            d = Vec3(Float(unit(rng) * 2 - 1), Float(unit(rng) * 2 - 1), Float(unit(rng) * 2 - 1));
+        } while (lengthSquared(d) > 1 || lengthSquared(d) < Float(1e-4));
+        int kind = i % 10;
+        if (kind == 0) d[int(unit(rng) * 3) % 3] = unit(rng) < 0.5 ? Float(0) : Float(-0.0);
+        if (kind == 1) {
+            int keep = int(unit(rng) * 3) % 3;
+            for (int a = 0; a < 3; ++a)
+                if (a != keep) d[a] = unit(rng) < 0.5 ? Float(0) : Float(-0.0);
+        }
+        // Rays in the plane of a flat grid, and rays along its axes.
+        if (kind == 2 && std::isfinite(planeY)) {
+            c.ray.o.y = planeY;
+            d.y = 0;
+            if (lengthSquared(d) == 0) d.x = 1;
+        }
+        c.ray.d = normalize(d);
+        int range = (i / 10) % 4;
+        c.tMax = range == 0 ? kInfinity
+                 : range == 1 ? Float(1e30)
+                 : range == 2 ? diagonal * Float(unit(rng))
+                              : diagonal * Float(1e-3 * unit(rng));
+        rays.push_back(c);
+    }
+    return rays;
+}
+
+// Runs every ray through the scene's BVH and brute force; returns the
+// number of closest hits, so a test can check that it exercised hits.
+int compareWithBruteForce(const Scene &scene, const std::vector<RayCase> &rays) {
+    BruteForce brute{scene};
+    int hits = 0, mismatches = 0;
+    for (size_t i = 0; i < rays.size() && mismatches < 10; ++i) {
+        const RayCase &c = rays[i];
+        Hit expected, actual;
+        bool e = brute.intersect(c.ray, c.tMax, &expected);
+        bool a = scene.intersect(c.ray, c.tMax, &actual);
+        bool occluded = scene.occluded(c.ray, c.tMax);
+        SCOPED_TRACE(::testing::Message() << "ray " << i << " o=(" << c.ray.o.x << ", " << c.ray.o.y << ", "
+                                          << c.ray.o.z << ") d=(" << c.ray.d.x << ", " << c.ray.d.y << ", "
+                                          << c.ray.d.z << ") tMax=" << c.tMax);
+        bool ok = true;
+        EXPECT_EQ(a, e) << (ok = false, "closest-hit hit/miss differs");
+        EXPECT_EQ(occluded, e) << (ok = false, "occluded differs");
+        if (a && e) {
+            ++hits;
+            double scale = std::max(1.0, double(std::abs(expected.t)));
+            EXPECT_NEAR(actual.t, expected.t, 1e-5 * scale) << (ok = false, "t differs");
+            // The same primitive, unless two primitives are hit at the same t.
+            if (actual.primitive == expected.primitive) {
+                if (primitiveKind(actual.primitive) == PrimitiveKind::Triangle) {
+                    EXPECT_NEAR(actual.b1, expected.b1, 1e-4) << (ok = false, "b1 differs");
+                    EXPECT_NEAR(actual.b2, expected.b2, 1e-4) << (ok = false, "b2 differs");
+                }
+                if (primitiveKind(actual.primitive) == PrimitiveKind::Cylinder) {
+                    EXPECT_EQ(actual.b1, expected.b1) << (ok = false, "cylinder part differs");
+                }
+            }
+            // Otherwise two primitives tie at this t, which the check of t covers.
+        }
+        if (!ok) ++mismatches;
+    }
+    EXPECT_EQ(mismatches, 0);
+    return hits;
+}
+
+TriangleGeometry randomTriangle(std::mt19937 &rng, Float size) {
+    std::uniform_real_distribution<Float> unit(0, 1), offset(-size, size);
+    for (;;) {
+        Vec3 v0(unit(rng), unit(rng), unit(rng));
+        Vec3 v1 = v0 + Vec3(offset(rng), offset(rng), offset(rng));
+        Vec3 v2 = v0 + Vec3(offset(rng), offset(rng), offset(rng));
+        if (!isDegenerateTriangle(v0, v1, v2)) return TriangleGeometry::fromVertices(v0, v1, v2);
+    }
+}
+
+void addTriangle(Scene *scene, const TriangleGeometry &g) {
+    scene->triangles.push_back(g);
+    scene->triangleShading.emplace_back();
+}
+
+Scene sceneWithMaterial() {
+    Scene scene;
+    scene.materials.emplace_back();
+    return scene;
+}
+
+void addSphereMesh(Scene *scene, Vec3 center, Float radius, int rings, int segments) {
+    auto point = [&](int ring, int segment) {
+        Float theta = kPi * Float(ring) / Float(rings), phi = 2 * kPi * Float(segment) / Float(segments);
+        Vec3 unit(std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi));
+        return center + unit * radius;
+    };
+    for (int r = 0; r < rings; ++r)
+        for (int s = 0; s < segments; ++s) {
+            Vec3 a = point(r, s), b = point(r + 1, s), c = point(r + 1, s + 1), d = point(r, s + 1);
+            if (r != rings - 1) addTriangle(scene, TriangleGeometry::fromVertices(a, b, c));
+            if (r != 0) addTriangle(scene, TriangleGeometry::fromVertices(a, c, d));
+        }
+}
+
+TEST(BvhVsBruteForce, RandomTriangleSoup) {
+    Scene scene = sceneWithMaterial();
+    std::mt19937 rng(11);
+    for (int i = 0; i < 3000; ++i) addTriangle(&scene, randomTriangle(rng, Float(0.08)));
+    // A few long slivers across the whole volume.
+    for (int i = 0; i < 50; ++i) addTriangle(&scene, randomTriangle(rng, Float(0.8)));
+    scene.build();
+    EXPECT_EQ(scene.primitiveCount(), 3050u);
+    EXPECT_GT(compareWithBruteForce(scene, randomRays(sceneBounds(scene), 30000, 1)), 2000);
+}
+
+TEST(BvhVsBruteForce, TessellatedSphere) {
+    Scene scene = sceneWithMaterial();
+    addSphereMesh(&scene, Vec3(1, -2, 3), 2, 48, 96);
+    scene.build();
+    EXPECT_GT(compareWithBruteForce(scene, randomRays(sceneBounds(scene), 25000, 2)), 3000);
+}
+
+TEST(BvhVsBruteForce, CoplanarGridWithSharedEdges) {
+    Scene scene = sceneWithMaterial();
+    const int n = 48;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            Vec3 a(Float(i), 0, Float(j)), b(Float(i + 1), 0, Float(j)), c(Float(i + 1), 0, Float(j + 1)),
+                d(Float(i), 0, Float(j + 1));
+            addTriangle(&scene, TriangleGeometry::fromVertices(a, b, c));
+            addTriangle(&scene, TriangleGeometry::fromVertices(a, c, d));
+        }
+    // A second, smaller grid standing upright through the first.
+    for (int i = 0; i < 16; ++i)
+        for (int j = 0; j < 16; ++j) {
+            Vec3 a(Float(8 + i), Float(j) - 8, 20), b(Float(9 + i), Float(j) - 8, 20);
+            Vec3 c(Float(9 + i), Float(j) - 7, 20);
+            addTriangle(&scene, TriangleGeometry::fromVertices(a, b, c));
+        }
+    scene.build();
+    Aabb bounds = sceneBounds(scene);
+    EXPECT_GT(compareWithBruteForce(scene, randomRays(bounds, 25000, 3, 0)), 1500);
+}
+
+TEST(BvhVsBruteForce, MixedSpheresCylindersTriangles) {
+    Scene scene = sceneWithMaterial();
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<Float> unit(0, 1);
+    for (int i = 0; i < 150; ++i) {
+        Sphere s;
+        s.center = Vec3(unit(rng), unit(rng), unit(rng)) * Float(4);
+        s.radius = Float(0.02) + Float(0.2) * unit(rng);
+        scene.spheres.push_back(s);
+    }
+    for (int i = 0; i < 100; ++i) {
+        Cylinder c;
+        c.center = Vec3(unit(rng), unit(rng), unit(rng)) * Float(4);
+        c.axis = normalize(Vec3(unit(rng) - Float(0.5), unit(rng) - Float(0.5), unit(rng) - Float(0.5)));
+        if (i % 5 == 0) c.axis = Vec3(0, 1, 0);  // axis-aligned, as scenes usually have them
+        c.radius = Float(0.03) + Float(0.15) * unit(rng);
+        c.halfHeight = Float(0.05) + Float(0.3) * unit(rng);
+        scene.cylinders.push_back(c);
+    }
+    for (int i = 0; i < 1500; ++i) {
+        TriangleGeometry g = randomTriangle(rng, Float(0.05));
+        addTriangle(&scene, {g.v0 * Float(4), g.e1 * Float(4), g.e2 * Float(4)});
+    }
+    addSphereMesh(&scene, Vec3(2, 2, 2), Float(0.7), 16, 32);
+    scene.build();
+    EXPECT_GT(compareWithBruteForce(scene, randomRays(sceneBounds(scene), 25000, 4)), 3000);
+}
+
+TEST(BvhVsBruteForce, SinglePrimitivesAndEmptyScene) {
+    Scene empty = sceneWithMaterial();
+    empty.build();
+    Hit hit;
+    EXPECT_FALSE(empty.intersect(Ray{Vec3(0), Vec3(0, 0, 1)}, kInfinity, &hit));
+    EXPECT_FALSE(empty.occluded(Ray{Vec3(0), Vec3(0, 0, 1)}, kInfinity));
+
+    Scene one = sceneWithMaterial();
+    Sphere s;
+    s.center = Vec3(0, 0, 5);
+    one.spheres.push_back(s);
+    one.build();
+    ASSERT_TRUE(one.intersect(Ray{Vec3(0), Vec3(0, 0, 1)}, kInfinity, &hit));
+    EXPECT_NEAR(hit.t, 4, 1e-5);
+    EXPECT_EQ(hit.primitive, makePrimitiveId(PrimitiveKind::Sphere, 0));
+    EXPECT_TRUE(one.occluded(Ray{Vec3(0), Vec3(0, 0, 1)}, 4.5));
+    EXPECT_FALSE(one.occluded(Ray{Vec3(0), Vec3(0, 0, 1)}, 3.5));
+
+    Scene tri = sceneWithMaterial();
+    addTriangle(&tri, TriangleGeometry::fromVertices(Vec3(-1, -1, 2), Vec3(1, -1, 2), Vec3(0, 1, 2)));
+    tri.build();
+    ASSERT_TRUE(tri.intersect(Ray{Vec3(0), Vec3(0, 0, 1)}, kInfinity, &hit));
+    EXPECT_NEAR(hit.t, 2, 1e-6);
+    // (0, 0) = v0 + 0.25 e1 + 0.5 e2: b1 = 0.25, b2 = 0.5.
+    EXPECT_NEAR(hit.b1, 0.25, 1e-6);
+    EXPECT_NEAR(hit.b2, 0.5, 1e-6);
+    EXPECT_EQ(hit.primitive, makePrimitiveId(PrimitiveKind::Triangle, 0));
+    // t < tMax is strict, t > 0 too: a ray starting on the triangle misses it.
+    EXPECT_FALSE(tri.intersect(Ray{Vec3(0), Vec3(0, 0, 1)}, 2, &hit));
+    EXPECT_FALSE(tri.intersect(Ray{Vec3(0, 0, 2), Vec3(0, 0, 1)}, kInfinity, &hit));
+}
+
+// Many primitives with one centroid (a stack of identical triangles) must
+// still build a shallow tree and find the first of them.
+TEST(BvhVsBruteForce, CoincidentPrimitives) {
+    Scene scene = sceneWithMaterial();
+    for (int i = 0; i < 1000; ++i)
+        addTriangle(&scene, TriangleGeometry::fromVertices(Vec3(-1, -1, 3), Vec3(1, -1, 3), Vec3(0, 1, 3)));
+    scene.build();
+    Hit hit;
+    ASSERT_TRUE(scene.intersect(Ray{Vec3(0), Vec3(0, 0, 1)}, kInfinity, &hit));
+    EXPECT_NEAR(hit.t, 3, 1e-6);
+    EXPECT_TRUE(scene.occluded(Ray{Vec3(0), Vec3(0, 0, 1)}, kInfinity));
+}
+
+// The any-hit query's filter (transmittance uses it to skip translucent
+// surfaces): only accepted triangles block.
+TEST(BvhVsBruteForce, OccludedWithFilter) {
+    Scene scene = sceneWithMaterial();
+    std::mt19937 rng(9);
+    for (int i = 0; i < 2000; ++i) addTriangle(&scene, randomTriangle(rng, Float(0.1)));
+    scene.build();
+    auto accept = [](uint32_t id) { return primitiveIndex(id) % 3 == 0; };
+    int blocked = 0;
+    for (const RayCase &c : randomRays(sceneBounds(scene), 20000, 6)) {
+        bool expected = false;
+        for (size_t i = 0; i < scene.triangles.size() && !expected; ++i) {
+            Float t, b1, b2;
+            expected = i % 3 == 0 && scene.triangles[i].intersect(c.ray, c.tMax, &t, &b1, &b2);
+        }
+        bool actual = scene.bvh().occluded(
+            c.ray, c.tMax, [](uint32_t, const Ray &, Float) { return false; }, accept);
+        ASSERT_EQ(actual, expected);
+        blocked += expected;
+    }
+    EXPECT_GT(blocked, 1000);
+}
+
+}  // namespace
+}  // namespace rt
