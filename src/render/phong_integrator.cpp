@@ -31,9 +31,9 @@ inline Float specularPower(Float x, Float n) {
 inline Color blinnPhong(const Material &m, const Color &albedo, const Vec3 &n, const Vec3 &view, const Vec3 &toLight,
                         const Color &intensity) {
     Vec3 h = view + toLight;
-    Float hLength = length(h);
+    Float h2 = lengthSquared(h);
     Float specular = 0;
-    if (hLength > 0 && m.ks > 0) specular = specularPower(dot(n, h) / hLength, m.specularExponent);
+    if (h2 > 0 && m.ks > 0) specular = specularPower(dot(n, h) * inverseSqrt(h2), m.specularExponent);
     Color diffuse = albedo * (m.kd * std::max(dot(n, toLight), Float(0)));
     return intensity * (diffuse + m.specularColor * (m.ks * specular));
 }
@@ -46,14 +46,15 @@ Color PhongIntegrator::directLighting(const Scene &scene, const SurfaceInteracti
     Color sum(0);
     auto shade = [&](const Vec3 &lightPosition, const Color &intensity) -> Color {
         Vec3 toLight = lightPosition - si.p;
-        Float distance = length(toLight);
-        if (!(distance > 0)) return Color(0);
-        toLight = toLight / distance;
+        Float distance2 = lengthSquared(toLight);
+        if (!(distance2 > 0)) return Color(0);
+        toLight = toLight * inverseSqrt(distance2);
         // The shadow ray leaves from the (possibly lifted) shadow origin.
         Vec3 shadowStart = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, toLight);
         Vec3 toLightFromStart = lightPosition - shadowStart;
-        Float shadowDistance = length(toLightFromStart);
-        Ray shadow{shadowStart, toLightFromStart / shadowDistance};
+        Float inverseShadowDistance = inverseSqrt(lengthSquared(toLightFromStart));
+        Float shadowDistance = lengthSquared(toLightFromStart) * inverseShadowDistance;
+        Ray shadow{shadowStart, toLightFromStart * inverseShadowDistance};
         ++context.rays;
         // Anything strictly between the point and the light blocks it.
         Color visible = scene.transmittance(shadow, shadowDistance * (1 - Float(1e-4)));

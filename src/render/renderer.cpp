@@ -28,6 +28,7 @@ RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOp
     const int width = camera.width(), height = camera.height();
     const int spp = std::max(options.samplesPerPixel, 1);
     const PixelSamplePattern pattern(spp);
+    const bool thinLens = camera.isThinLens();
     RgbImage image(width, height);
     std::vector<Tile> tiles = makeTiles(width, height, std::max(options.tileSize, 1));
 
@@ -50,11 +51,14 @@ RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOp
                 for (int x = tile.x0; x < tile.x1; ++x) {
                     uint64_t pixelIndex = uint64_t(y) * uint64_t(width) + uint64_t(x);
                     uint64_t pixelHash = mix64(options.seed ^ mix64(pixelIndex + 1));
+                    uint64_t seedOfPixel = pixelSeed(options.seed, pixelIndex);
                     Color sum(0);
                     for (int s = 0; s < spp; ++s) {
-                        SampleContext context{sampleRng(options.seed, pixelIndex, uint64_t(s))};
+                        SampleContext context{sampleRng(seedOfPixel, uint64_t(s))};
                         Vec2 offset = pattern.position(s, pixelHash, context.rng);
-                        Vec2 lens(context.rng.uniform(), context.rng.uniform());
+                        // A pinhole has no lens to sample (and its streams stay shorter).
+                        Vec2 lens(Float(0.5), Float(0.5));
+                        if (thinLens) lens = Vec2(context.rng.uniform(), context.rng.uniform());
                         Ray ray = camera.generateRay(Float(x) + offset.x, Float(y) + offset.y, lens);
                         Color value = integrator.radiance(scene, ray, context);
                         rays += context.rays;

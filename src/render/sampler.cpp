@@ -22,20 +22,26 @@ Float wrapUnit(Float x) {
 }
 }  // namespace
 
-PixelSamplePattern::PixelSamplePattern(int count) : count_(std::max(count, 1)), gridSize_(exactSquareRoot(count_)) {}
+PixelSamplePattern::PixelSamplePattern(int count)
+    : count_(std::max(count, 1)), gridSize_(exactSquareRoot(count_)),
+      inverseGridSize_(gridSize_ ? Float(1) / Float(gridSize_) : 0), inverseCount_(Float(1) / Float(count_)) {}
 
 Vec2 PixelSamplePattern::position(int index, uint64_t pixelHash, Rng &rng) const {
     const int count = count_;
     if (count <= 1) return {Float(0.5), Float(0.5)};
-    if (int n = gridSize_) {
+    if (gridSize_) {
         Float jx = rng.uniform(), jy = rng.uniform();
-        return {(Float(index % n) + jx) / Float(n), (Float(index / n) + jy) / Float(n)};
+        // Row and column without an integer division (index < 2^20, so the
+        // float quotient never rounds across an integer).
+        Float row = std::floor((Float(index) + Float(0.5)) * inverseGridSize_);
+        Float column = Float(index) - row * Float(gridSize_);
+        return {(column + jx) * inverseGridSize_, (row + jy) * inverseGridSize_};
     }
     Float shift = Float(pixelHash >> 40) * Float(0x1p-24);
     Float jy = rng.uniform();
-    Float jx = rng.uniform() / Float(count);
+    Float jx = rng.uniform() * inverseCount_;
     Float x = wrapUnit(radicalInverseBase2(uint32_t(index)) + shift + jx);
-    return {x, (Float(index) + jy) / Float(count)};
+    return {x, (Float(index) + jy) * inverseCount_};
 }
 
 }  // namespace rt

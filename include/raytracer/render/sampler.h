@@ -44,10 +44,10 @@ private:
     uint64_t state_, inc_;
 };
 
-// The per-sample generator the integrators use.
-inline Rng sampleRng(uint64_t seed, uint64_t pixelIndex, uint64_t sampleIndex) {
-    return Rng(mix64(seed * 0x9e3779b97f4a7c15ULL + pixelIndex), sampleIndex);
-}
+// The per-sample generator the integrators use: stream `sampleIndex` of
+// the pixel's seed pixelSeed(seed, pixelIndex).
+inline uint64_t pixelSeed(uint64_t seed, uint64_t pixelIndex) { return mix64(seed * 0x9e3779b97f4a7c15ULL + pixelIndex); }
+inline Rng sampleRng(uint64_t pixelSeedValue, uint64_t sampleIndex) { return Rng(pixelSeedValue, sampleIndex); }
 
 // Where the samples of one pixel go, in [0,1)^2: the centre for one sample,
 // a jittered n x n grid for n*n samples, and for any other count one
@@ -62,6 +62,8 @@ public:
 private:
     int count_;
     int gridSize_;  // n for n*n samples, else 0
+    Float inverseGridSize_;
+    Float inverseCount_;
 };
 
 // Square root of n when n is a perfect square, else 0.
