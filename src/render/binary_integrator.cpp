@@ -4,8 +4,8 @@ namespace rt {
 
 Color BinaryIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const {
     ++context.rays;
-    Hit hit;
-    return scene.intersect(cameraRay, kInfinity, &hit) ? Color(1, 0, 0) : Color(0);
+    // Hit or miss is all binary mode needs: the early-exit query suffices.
+    return scene.occluded(cameraRay, kInfinity) ? Color(1, 0, 0) : Color(0);
 }
 
 std::unique_ptr<Integrator> makeIntegrator(const Scene &scene) {

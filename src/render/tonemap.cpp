@@ -27,8 +27,9 @@ Float applyGamma(Float v, const RenderSettings &settings) {
 }
 
 uint8_t quantize(Float v) {
-    v = clamp(v, 0, 1);
-    return uint8_t(std::min(255, int(std::floor(Float(255.999) * v))));
+    // Truncation is floor here: v is clamped to [0, 1] first (NaN -> 0).
+    v = v > 0 ? std::min(v, Float(1)) : Float(0);
+    return uint8_t(int(Float(255.999) * v));
 }
 
 Rgb8Image toDisplayImage(const RgbImage &radiance, const RenderSettings &settings, bool toneMapped) {
@@ -36,6 +37,14 @@ Rgb8Image toDisplayImage(const RgbImage &radiance, const RenderSettings &setting
     out.width = radiance.width;
     out.height = radiance.height;
     out.pixels.resize(radiance.pixels.size());
+    const bool plain = !toneMapped || (settings.toneMapping == ToneMapping::Linear && !settings.srgb &&
+                                       settings.gamma == 1);
+    if (plain) {
+        // Linear, gamma 1 (the coursework default): exposure and clamp only.
+        const Float exposure = toneMapped ? settings.exposure : 1;
+        for (size_t i = 0; i < radiance.pixels.size(); ++i) out.pixels[i] = quantize(exposure * radiance.pixels[i]);
+        return out;
+    }
     for (size_t i = 0; i < radiance.pixels.size(); ++i) {
         Float v = Float(radiance.pixels[i]);
         if (toneMapped) v = applyGamma(toneMap(settings.exposure * v, settings.toneMapping), settings);
