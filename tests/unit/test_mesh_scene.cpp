@@ -203,11 +203,14 @@ TEST_F(MeshSceneTest, BlenderStyleExportLoads) {
     EXPECT_FLOAT_EQ(wood.ks, 1.0f);           // Ks non-zero -> ks = 1
     EXPECT_FLOAT_EQ(wood.specularColor.x, 0.5f);
     EXPECT_FLOAT_EQ(wood.specularExponent, 250.0f);
-    EXPECT_FLOAT_EQ(wood.refractiveIndex, 1.45f);
+    EXPECT_NEAR(wood.refractiveIndex, 1.45, 1e-6);
     EXPECT_FALSE(wood.isRefractive);          // illum 2
     EXPECT_FLOAT_EQ(paint.ks, 0.0f);          // Ks 0 -> ks = 0
-    EXPECT_FLOAT_EQ(paint.roughness, 0.5f);   // Pr
-    EXPECT_EQ(paint.diffuseColor, Color(Float(0.1), Float(0.3), Float(0.8)));
+    EXPECT_NEAR(paint.roughness, 0.5, 1e-6);   // Pr
+    // MTL numbers pass through tinyobjloader's floats: compare to float precision.
+    EXPECT_NEAR(paint.diffuseColor.x, 0.1, 1e-6);
+    EXPECT_NEAR(paint.diffuseColor.y, 0.3, 1e-6);
+    EXPECT_NEAR(paint.diffuseColor.z, 0.8, 1e-6);
     EXPECT_EQ(paint.texture, -1);
 }
 

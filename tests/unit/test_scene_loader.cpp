@@ -97,9 +97,12 @@ TEST_F(SceneLoaderTest, OutOfRangeValuesAreErrors) {
     // 1e999 overflows a double: the parser reports where.
     std::string overflow = errorOf(replaced(kMinimalScene, R"("radius": 0.5)", R"("radius": 1e999)"));
     EXPECT_EQ(overflow.rfind("test.json:7:74: JSON error: number overflow", 0), 0u) << overflow;
-    // 1e300 is a double but not a float.
-    EXPECT_NE(errorOf(replaced(kMinimalScene, R"("radius": 0.5)", R"("radius": 1e300)")).find("shapes[0].radius: expected a finite number"),
-              std::string::npos);
+    // 1e300 is a double but not a float (only a float build refuses it).
+    if (sizeof(Float) == sizeof(float)) {
+        EXPECT_NE(errorOf(replaced(kMinimalScene, R"("radius": 0.5)", R"("radius": 1e300)"))
+                      .find("shapes[0].radius: expected a finite number"),
+                  std::string::npos);
+    }
     EXPECT_NE(errorOf(replaced(kMinimalScene, R"("lookAt": [0, 0, 1])", R"("lookAt": [0, 0, 0])")).find("camera.lookAt"),
               std::string::npos);
     EXPECT_NE(errorOf(replaced(kMinimalScene, R"("upVector": [0, 1, 0])", R"("upVector": [0, 0, 2])"))
