@@ -1,6 +1,7 @@
 // OBJ and MTL line checks (see obj_validation.h). The grammar accepted here
 // is tinyobjloader's, only strict: what passes is read by tinyobjloader the
 // way it reads here.
+#include <array>
 #include "raytracer/io/obj_validation.h"
 
 #include <tiny_obj_loader.h>
@@ -88,8 +89,10 @@ std::string joinLines(const std::vector<SourceLine> &lines) {
 }
 
 // tinyobjloader separates fields by blanks and tabs only.
-std::vector<std::string_view> tokensOf(std::string_view line) {
-    std::vector<std::string_view> tokens;
+// Splits on blanks into `tokens` (cleared first; its capacity is reused
+// from line to line).
+void tokensOf(std::string_view line, std::vector<std::string_view> &tokens) {
+    tokens.clear();
     size_t i = 0;
     while (i < line.size()) {
         while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
@@ -97,7 +100,21 @@ std::vector<std::string_view> tokensOf(std::string_view line) {
         while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
         if (i > start) tokens.push_back(line.substr(start, i - start));
     }
+}
+
+std::vector<std::string_view> tokensOf(std::string_view line) {
+    std::vector<std::string_view> tokens;
+    tokensOf(line, tokens);
     return tokens;
+}
+
+// The first blank-separated word of a line.
+std::string_view firstToken(std::string_view line) {
+    size_t i = 0;
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    return line.substr(start, i - start);
 }
 
 bool isDigit(char c) { return c >= '0' && c <= '9'; }
@@ -170,31 +187,48 @@ struct Corner {
 
 Corner checkCorner(std::string_view token, const AttributeCounts &sofar, const AttributeCounts &total,
                    const std::string &keyword, const std::string &path, int line) {
-    std::vector<std::string_view> fields;
+    // At most v/vt/vn: a fixed array, no allocation per corner (a big mesh
+    // has millions of them).
+    std::array<std::string_view, 3> field;
+    size_t fieldCount = 0;
+    bool tooMany = false;
     size_t start = 0;
     while (true) {
         size_t slash = token.find('/', start);
-        fields.push_back(token.substr(start, slash == std::string_view::npos ? std::string_view::npos : slash - start));
+        std::string_view part = token.substr(start, slash == std::string_view::npos ? std::string_view::npos : slash - start);
+        if (fieldCount < field.size()) field[fieldCount++] = part;
+        else tooMany = true;
         if (slash == std::string_view::npos) break;
         start = slash + 1;
     }
-    bool wellFormed = fields.size() <= 3 && !fields[0].empty() && !(fields.size() == 2 && fields[1].empty()) &&
+    struct FieldView {
+        const std::array<std::string_view, 3> &field;
+        size_t count;
+        size_t size() const { return count; }
+        std::string_view operator[](size_t i) const { return field[i]; }
+    } fields{field, fieldCount};
+    bool wellFormed = !tooMany && !fields[0].empty() && !(fields.size() == 2 && fields[1].empty()) &&
                       !(fields.size() == 3 && fields[2].empty());
     if (!wellFormed)
         fail(path, line, keyword + ": expected v, v/vt, v//vn or v/vt/vn, got " + quote(token));
 
-    auto checkIndex = [&](std::string_view field, size_t defined, size_t inFile, const std::string &kind,
-                          const std::string &kinds) {
+    auto checkIndex = [&](std::string_view field, size_t defined, size_t inFile, const char *kind,
+                          const char *kinds) {
         size_t i = (field[0] == '+' || field[0] == '-') ? 1 : 0;
         bool digitsOnly = i < field.size() && field.size() - i <= 10;
-        for (size_t k = i; k < field.size() && digitsOnly; ++k) digitsOnly = isDigit(field[k]);
-        long long index = digitsOnly ? std::strtoll(std::string(field).c_str(), nullptr, 10) : 0;
+        long long index = 0;
+        for (size_t k = i; k < field.size() && digitsOnly; ++k) {
+            digitsOnly = isDigit(field[k]);
+            index = index * 10 + (field[k] - '0');
+        }
+        if (!digitsOnly) index = 0;
+        if (field[0] == '-') index = -index;
         if (!digitsOnly || std::llabs(index) > std::numeric_limits<int>::max())
             fail(path, line, keyword + ": expected an index, got " + quote(field) + " in " + quote(token));
         if (index == 0) fail(path, line, keyword + ": " + kind + " index 0 in " + quote(token) + " (OBJ indices start at 1)");
         if (index > 0 && size_t(index) > inFile)
             fail(path, line, keyword + ": " + kind + " index " + std::to_string(index) + " is out of range (the file has " +
-                                 std::to_string(inFile) + " " + (inFile == 1 ? kind : kinds) + ")");
+                                 std::to_string(inFile) + " " + std::string(inFile == 1 ? kind : kinds) + ")");
         if (index < 0 && size_t(-index) > defined)
             fail(path, line, keyword + ": relative " + kind + " index " + std::to_string(index) + " reaches before the first " +
                                  kind + " (" + std::to_string(defined) + " defined so far)");
@@ -263,11 +297,10 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
     std::vector<SourceLine> lines = splitLines(text, path);
     AttributeCounts total;
     for (const SourceLine &line : lines) {
-        std::vector<std::string_view> tokens = tokensOf(line.text);
-        if (tokens.empty()) continue;
-        if (tokens[0] == "v") ++total.v;
-        else if (tokens[0] == "vt") ++total.vt;
-        else if (tokens[0] == "vn") ++total.vn;
+        std::string_view keyword = firstToken(line.text);
+        if (keyword == "v") ++total.v;
+        else if (keyword == "vt") ++total.vt;
+        else if (keyword == "vn") ++total.vn;
     }
 
     static const std::set<std::string_view> kIgnored = {
@@ -277,8 +310,9 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
     ObjScan scan;
     AttributeCounts sofar;
     fs::path folder = fs::path(path).parent_path();
+    std::vector<std::string_view> tokens;
     for (const SourceLine &line : lines) {
-        std::vector<std::string_view> tokens = tokensOf(line.text);
+        tokensOf(line.text, tokens);
         if (tokens.empty()) continue;
         std::string_view keyword = tokens[0];
         int n = line.number;
