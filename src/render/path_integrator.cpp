@@ -21,6 +21,17 @@ inline Color emitted(const Material &m, const SurfaceInteraction &si, const Vec3
 
 constexpr int kRussianRouletteDepth = 5;  // Mitsuba's rr_depth
 
+// Russian roulette after the first few bounces: the path survives with
+// probability q and is reweighted by 1/q, which never changes the expected
+// value. Returns false when the path ends.
+inline bool survivesRoulette(int depth, Color &throughput, Rng &rng) {
+    if (depth + 1 < kRussianRouletteDepth) return true;
+    Float q = std::min(maxComponent(throughput), Float(0.95));
+    if (rng.uniform() >= q) return false;
+    throughput = throughput / q;
+    return true;
+}
+
 // Henyey-Greenstein phase function sampled about the travel direction d
 // (pbrt-v4 11.3.1): returns a direction with pdf = phase, so weight 1.
 Vec3 sampleHenyeyGreenstein(const Vec3 &d, Float g, Float u1, Float u2) {
@@ -80,11 +91,7 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
                 Vec3 p = ray.at(flight);
                 ray = Ray{p, sampleHenyeyGreenstein(ray.d, medium->g, rng.uniform(), rng.uniform())};
                 lastWasDelta = true;  // no light sampling inside the medium
-                if (depth + 1 >= kRussianRouletteDepth) {
-                    Float q = std::min(maxComponent(throughput), Float(0.95));
-                    if (rng.uniform() >= q) break;
-                    throughput = throughput / q;
-                }
+                if (!survivesRoulette(depth, throughput, rng)) break;
                 continue;
             }
             if (!found) break;  // a medium without a closed boundary
@@ -165,12 +172,7 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         lastPoint = si.p;
         ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
 
-        // Russian roulette never changes the expected value.
-        if (depth + 1 >= kRussianRouletteDepth) {
-            Float q = std::min(maxComponent(throughput), Float(0.95));
-            if (rng.uniform() >= q) break;
-            throughput = throughput / q;
-        }
+        if (!survivesRoulette(depth, throughput, rng)) break;
     }
     return result;
 }

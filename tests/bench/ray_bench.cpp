@@ -33,22 +33,19 @@ int main(int argc, char **argv) {
         RaySets sets = makeRaySets(scene);
 
         std::atomic<size_t> sink{0};  // keeps the traversals from being optimised away
-        auto primary = [&](size_t begin, size_t end) {
-            size_t hits = 0;
-            for (size_t i = begin; i < end; ++i) {
-                Hit hit;
-                hits += scene.intersect(sets.primary[i].ray, sets.primary[i].tMax, &hit);
-            }
-            sink += hits;
+        // Closest-hit queries over one ray set.
+        auto closest = [&](const auto &rays) {
+            return [&](size_t begin, size_t end) {
+                size_t hits = 0;
+                for (size_t i = begin; i < end; ++i) {
+                    Hit hit;
+                    hits += scene.intersect(rays[i].ray, rays[i].tMax, &hit);
+                }
+                sink += hits;
+            };
         };
-        auto bounce = [&](size_t begin, size_t end) {
-            size_t hits = 0;
-            for (size_t i = begin; i < end; ++i) {
-                Hit hit;
-                hits += scene.intersect(sets.bounce[i].ray, sets.bounce[i].tMax, &hit);
-            }
-            sink += hits;
-        };
+        auto primary = closest(sets.primary);
+        auto bounce = closest(sets.bounce);
         auto shadow = [&](size_t begin, size_t end) {
             size_t hits = 0;
             for (size_t i = begin; i < end; ++i) hits += scene.occluded(sets.shadow[i].ray, sets.shadow[i].tMax);
