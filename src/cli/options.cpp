@@ -19,6 +19,7 @@ const char *usageText() {
            "  --seed S       random seed; the image depends only on scene, samples and seed\n"
            "  --ascii        write PPM as ASCII P3 instead of binary P6\n"
            "  --quiet        no progress or summary on stderr\n"
+           "  --timings      also report the seconds spent loading, building the BVH, rendering and writing\n"
            "  --help         this text\n"
            "  --version      the version\n";
 }
@@ -52,6 +53,7 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
         else if (a == "--version") cl.version = true;
         else if (a == "--ascii") cl.ascii = true;
         else if (a == "--quiet" || a == "-q") cl.quiet = true;
+        else if (a == "--timings") cl.timings = true;
         else if (a == "--threads") cl.threads = int(parseInteger(value("--threads"), "--threads", 1, 1024));
         else if (a.rfind("--threads=", 0) == 0) cl.threads = int(parseInteger(a.substr(10), "--threads", 1, 1024));
         else if (a == "--seed") cl.seed = uint64_t(parseInteger(value("--seed"), "--seed", 0, (1LL << 62)));

@@ -17,7 +17,6 @@
 #include "raytracer/io/image.h"
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/renderer.h"
-#include "raytracer/render/tonemap.h"
 
 namespace rt {
 
@@ -86,8 +85,14 @@ std::string formatDuration(double seconds) {
     return buffer;
 }
 
+double secondsSince(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 int render(const CommandLine &cl) {
+    auto loadStart = std::chrono::steady_clock::now();
     Scene scene = loadScene(cl.scenePath);
+    double loadSeconds = secondsSince(loadStart);
     std::unique_ptr<Integrator> integrator = makeIntegrator(scene);
     TemporaryOutput output(cl.outputPath);
     if (cl.ascii && cl.format != ImageFormat::PPM) warn("--ascii applies only to .ppm output; ignored");
@@ -109,25 +114,32 @@ int render(const CommandLine &cl) {
         };
     }
     RenderStatistics stats;
-    RgbImage radiance = rt::render(scene, *integrator, options, &stats);
+    RgbImage radiance;
+    Rgb8Image display;
+    if (cl.format == ImageFormat::PFM) radiance = rt::render(scene, *integrator, options, &stats);
+    else display = rt::renderDisplay(scene, *integrator, options, &stats);
     if (showProgress) std::fprintf(stderr, "\r\033[K");
+    auto writeStart = std::chrono::steady_clock::now();
 
     switch (cl.format) {
     case ImageFormat::PFM: writePFM(output.path(), radiance); break;
-    case ImageFormat::PNG:
-        writePNG(output.path(), toDisplayImage(radiance, scene.settings, integrator->toneMapped()));
-        break;
-    case ImageFormat::PPM:
-        writePPM(output.path(), toDisplayImage(radiance, scene.settings, integrator->toneMapped()), cl.ascii);
-        break;
+    case ImageFormat::PNG: writePNG(output.path(), display); break;
+    case ImageFormat::PPM: writePPM(output.path(), display, cl.ascii); break;
     }
     output.commit();
-    double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    double writeSeconds = secondsSince(writeStart);
+    double total = secondsSince(start);
     if (!cl.quiet) {
         std::string bad = ", " + std::to_string(stats.badSamples) + " NaN/Inf samples dropped";
         std::fprintf(stderr, "raytracer: wrote %s: %dx%d, %d spp, %d threads, %.2f s, %.1f Mrays/s%s\n",
                      cl.outputPath.c_str(), scene.camera.width(), scene.camera.height(), cl.samples, stats.threads,
                      total, stats.seconds > 0 ? double(stats.rays) / stats.seconds * 1e-6 : 0.0, bad.c_str());
+    }
+    if (cl.timings) {
+        std::fprintf(stderr,
+                     "raytracer: timings: load %.1f ms (of which BVH build %.1f ms), render %.1f ms, "
+                     "write %.1f ms\n",
+                     1e3 * loadSeconds, 1e3 * scene.buildSeconds(), 1e3 * stats.seconds, 1e3 * writeSeconds);
     }
     return 0;
 }

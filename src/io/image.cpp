@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <stdexcept>
+#include <utility>
 
 #include <stb/stb_image.h>
 #include <stb/stb_image_write.h>
@@ -41,10 +43,12 @@ std::string readWholeFile(const std::string &path) {
     return data;
 }
 
-void writeWholeFile(const std::string &path, const std::string &data) {
+// Writes the parts one after the other as the whole file.
+void writeWholeFile(const std::string &path, std::initializer_list<std::pair<const void *, size_t>> parts) {
     std::FILE *file = std::fopen(path.c_str(), "wb");
     if (!file) fail(path, std::string("cannot write: ") + std::strerror(errno));
-    bool ok = std::fwrite(data.data(), 1, data.size(), file) == data.size();
+    bool ok = true;
+    for (const auto &[data, size] : parts) ok = ok && std::fwrite(data, 1, size, file) == size;
     int savedErrno = errno;
     // fclose flushes, so a full disk may only show up here.
     if (std::fclose(file) != 0 && ok) {
@@ -52,6 +56,10 @@ void writeWholeFile(const std::string &path, const std::string &data) {
         savedErrno = errno;
     }
     if (!ok) fail(path, std::string("cannot write: ") + std::strerror(savedErrno));
+}
+
+void writeWholeFile(const std::string &path, const std::string &data) {
+    writeWholeFile(path, {{data.data(), data.size()}});
 }
 
 // A wrong-sized image handed to a writer is a bug in the caller, not bad input.
@@ -317,14 +325,15 @@ void writePPM(const std::string &path, const Rgb8Image &image, bool ascii) {
     std::string out = std::string(ascii ? "P3\n" : "P6\n") + std::to_string(image.width) + " " +
                       std::to_string(image.height) + "\n255\n";
     if (!ascii) {
-        out.append(reinterpret_cast<const char *>(image.pixels.data()), image.pixels.size());
-    } else {
-        // Netpbm asks for text lines of at most 70 characters; one pixel
-        // ("255 255 255") per line keeps that and reads easily.
-        for (size_t i = 0; i < image.pixels.size(); i += 3) {
-            out += std::to_string(image.pixels[i]) + ' ' + std::to_string(image.pixels[i + 1]) + ' ' +
-                   std::to_string(image.pixels[i + 2]) + '\n';
-        }
+        // The pixels go straight from the image: no copy of a few MB.
+        writeWholeFile(path, {{out.data(), out.size()}, {image.pixels.data(), image.pixels.size()}});
+        return;
+    }
+    // Netpbm asks for text lines of at most 70 characters; one pixel
+    // ("255 255 255") per line keeps that and reads easily.
+    for (size_t i = 0; i < image.pixels.size(); i += 3) {
+        out += std::to_string(image.pixels[i]) + ' ' + std::to_string(image.pixels[i + 1]) + ' ' +
+               std::to_string(image.pixels[i + 2]) + '\n';
     }
     writeWholeFile(path, out);
 }

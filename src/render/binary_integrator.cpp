@@ -8,6 +8,27 @@ Color BinaryIntegrator::radiance(const Scene &scene, const Ray &cameraRay, Sampl
     return scene.occluded(cameraRay, kInfinity) ? Color(1, 0, 0) : Color(0);
 }
 
+void Integrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
+                               Color *out) const {
+    for (uint32_t m = active; m; m &= m - 1) {
+        int i = countTrailingZeros(m);
+        out[i] = radiance(scene, cameraRays[i], contexts[i]);
+    }
+}
+
+void BinaryIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active,
+                                     SampleContext *contexts, Color *out) const {
+    static_assert(kRayBatch == 8, "one tMax per ray of a batch");
+    const Float tMax[kRayBatch] = {kInfinity, kInfinity, kInfinity, kInfinity,
+                                   kInfinity, kInfinity, kInfinity, kInfinity};
+    uint32_t hit = scene.occludedBatch(cameraRays, tMax, active);
+    for (uint32_t m = active; m; m &= m - 1) {
+        int i = countTrailingZeros(m);
+        ++contexts[i].rays;
+        out[i] = (hit >> i & 1) ? Color(1, 0, 0) : Color(0);
+    }
+}
+
 std::unique_ptr<Integrator> makeIntegrator(const Scene &scene) {
     switch (scene.settings.mode) {
     case RenderMode::Binary: return std::make_unique<BinaryIntegrator>();

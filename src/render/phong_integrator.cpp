@@ -38,66 +38,142 @@ inline Color blinnPhong(const Material &m, const Color &albedo, const Vec3 &n, c
     return intensity * (diffuse + m.specularColor * (m.ks * specular));
 }
 
+// The shadow ray that decides whether a light at `lightPosition` reaches
+// the shading point, and what it adds there if it does. False when it
+// would add nothing anyway (behind the surface, outside the highlight):
+// then no shadow ray is needed.
+bool shadowQuery(const PhongIntegrator::Shading &s, const Vec3 &lightPosition, const Color &intensity, Ray *shadow,
+                 Float *tMax, Color *unshadowed) {
+    const SurfaceInteraction &si = s.si;
+    Vec3 toLight = lightPosition - si.p;
+    Float distance2 = lengthSquared(toLight);
+    if (!(distance2 > 0)) return false;
+    toLight = toLight * inverseSqrt(distance2);
+    *unshadowed = blinnPhong(*s.material, s.albedo, s.n, s.view, toLight, intensity);
+    if (isBlack(*unshadowed)) return false;
+    // The shadow ray leaves from the (possibly lifted) shadow origin.
+    Vec3 shadowStart = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, toLight);
+    Vec3 toLightFromStart = lightPosition - shadowStart;
+    Float inverseShadowDistance = inverseSqrt(lengthSquared(toLightFromStart));
+    Float shadowDistance = lengthSquared(toLightFromStart) * inverseShadowDistance;
+    *shadow = Ray{shadowStart, toLightFromStart * inverseShadowDistance};
+    // Anything strictly between the point and the light blocks it.
+    *tMax = shadowDistance * (1 - Float(1e-4));
+    return true;
+}
+
 }  // namespace
 
-Color PhongIntegrator::directLighting(const Scene &scene, const SurfaceInteraction &si, const Vec3 &n,
-                                      const Vec3 &view, const Color &albedo, const Material &m,
-                                      SampleContext &context) const {
-    Color sum(0);
-    auto shade = [&](const Vec3 &lightPosition, const Color &intensity) -> Color {
-        Vec3 toLight = lightPosition - si.p;
-        Float distance2 = lengthSquared(toLight);
-        if (!(distance2 > 0)) return Color(0);
-        toLight = toLight * inverseSqrt(distance2);
-        // The shadow ray leaves from the (possibly lifted) shadow origin.
-        Vec3 shadowStart = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, toLight);
-        Vec3 toLightFromStart = lightPosition - shadowStart;
-        Float inverseShadowDistance = inverseSqrt(lengthSquared(toLightFromStart));
-        Float shadowDistance = lengthSquared(toLightFromStart) * inverseShadowDistance;
-        Ray shadow{shadowStart, toLightFromStart * inverseShadowDistance};
-        ++context.rays;
-        // Anything strictly between the point and the light blocks it.
-        Color visible = scene.transmittance(shadow, shadowDistance * (1 - Float(1e-4)));
-        if (isBlack(visible)) return Color(0);
-        return visible * blinnPhong(m, albedo, n, view, toLight, intensity);
-    };
+PhongIntegrator::Shading PhongIntegrator::shadingAt(const Scene &scene, const Ray &ray, const Hit &hit) const {
+    Shading s;
+    s.si = scene.interaction(ray, hit);
+    s.material = &scene.materials[size_t(s.si.material)];
+    s.view = -ray.d;
+    // Shade with the normal facing the viewer.
+    s.n = faceForward(s.si.shadingNormal, s.view);
+    s.albedo = scene.surfaceColor(s.si);
+    return s;
+}
 
-    for (const Light &light : scene.lights) {
-        if (const auto *point = std::get_if<PointLight>(&light)) {
-            sum += shade(point->position, point->intensity);
-            continue;
-        }
-        const AreaLight &area = std::get<AreaLight>(light);
-        // One-sided: a point behind the emitting side receives nothing.
-        if (dot(si.p - area.position, area.normal()) <= 0) continue;
-        int columns, rows;
-        areaLightGrid(area.samples, &columns, &rows);
-        Color areaSum(0);
-        for (int i = 0; i < area.samples; ++i) {
-            Float s = (Float(i % columns) + context.rng.uniform()) / Float(columns);
-            Float t = (Float(i / columns) + context.rng.uniform()) / Float(rows);
-            areaSum += shade(area.pointAt(s, t), area.intensity);
-        }
-        sum += areaSum / Float(area.samples);
+Color PhongIntegrator::lightContribution(const Scene &scene, const Shading &s, const Light &light,
+                                         SampleContext &context) const {
+    auto shade = [&](const Vec3 &lightPosition, const Color &intensity) -> Color {
+        Ray shadow;
+        Float tMax;
+        Color unshadowed;
+        if (!shadowQuery(s, lightPosition, intensity, &shadow, &tMax, &unshadowed)) return Color(0);
+        ++context.rays;
+        return scene.transmittance(shadow, tMax) * unshadowed;
+    };
+    if (const auto *point = std::get_if<PointLight>(&light)) return shade(point->position, point->intensity);
+    const AreaLight &area = std::get<AreaLight>(light);
+    // One-sided: a point behind the emitting side receives nothing.
+    if (dot(s.si.p - area.position, area.normal()) <= 0) return Color(0);
+    int columns, rows;
+    areaLightGrid(area.samples, &columns, &rows);
+    Color areaSum(0);
+    for (int i = 0; i < area.samples; ++i) {
+        Float u = (Float(i % columns) + context.rng.uniform()) / Float(columns);
+        Float v = (Float(i / columns) + context.rng.uniform()) / Float(rows);
+        areaSum += shade(area.pointAt(u, v), area.intensity);
     }
-    return sum;
+    return areaSum / Float(area.samples);
 }
 
 Color PhongIntegrator::trace(const Scene &scene, const Ray &ray, int depth, SampleContext &context) const {
     ++context.rays;
     Hit hit;
     if (!scene.intersect(ray, kInfinity, &hit)) return scene.settings.background;
-    SurfaceInteraction si = scene.interaction(ray, hit);
-    const Material &m = scene.materials[size_t(si.material)];
+    Shading s = shadingAt(scene, ray, hit);
+    Color direct(0);
+    for (const Light &light : scene.lights) direct += lightContribution(scene, s, light, context);
+    return finish(scene, ray, s, direct, depth, context);
+}
+
+void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active,
+                                    SampleContext *contexts, Color *out) const {
+    if (scene.hasTranslucent()) {
+        Integrator::radianceBatch(scene, cameraRays, active, contexts, out);
+        return;
+    }
+    static_assert(kRayBatch == 8, "the batch arrays below hold eight rays");
+    const Float infinite[kRayBatch] = {kInfinity, kInfinity, kInfinity, kInfinity,
+                                       kInfinity, kInfinity, kInfinity, kInfinity};
+    Hit hits[kRayBatch];
+    uint32_t hitMask = scene.intersectBatch(cameraRays, infinite, active, hits);
+    Shading shading[kRayBatch];
+    Color direct[kRayBatch];
+    for (uint32_t m = active; m; m &= m - 1) {
+        int i = countTrailingZeros(m);
+        ++contexts[i].rays;
+        if (hitMask >> i & 1) {
+            shading[i] = shadingAt(scene, cameraRays[i], hits[i]);
+            direct[i] = Color(0);
+        } else {
+            out[i] = scene.settings.background;
+        }
+    }
+    // Light by light, in the order trace() takes them, so every sum is the same.
+    for (const Light &light : scene.lights) {
+        const auto *point = std::get_if<PointLight>(&light);
+        if (!point) {
+            for (uint32_t m = hitMask; m; m &= m - 1) {
+                int i = countTrailingZeros(m);
+                direct[i] += lightContribution(scene, shading[i], light, contexts[i]);
+            }
+            continue;
+        }
+        Ray shadows[kRayBatch];
+        Float tMax[kRayBatch];
+        Color unshadowed[kRayBatch];
+        uint32_t queries = 0;
+        for (uint32_t m = hitMask; m; m &= m - 1) {
+            int i = countTrailingZeros(m);
+            if (shadowQuery(shading[i], point->position, point->intensity, &shadows[i], &tMax[i], &unshadowed[i])) {
+                queries |= 1u << i;
+                ++contexts[i].rays;
+            }
+        }
+        uint32_t lit = queries & ~scene.occludedBatch(shadows, tMax, queries);
+        for (uint32_t m = lit; m; m &= m - 1) {
+            int i = countTrailingZeros(m);
+            direct[i] += unshadowed[i];
+        }
+    }
+    for (uint32_t m = hitMask; m; m &= m - 1) {
+        int i = countTrailingZeros(m);
+        out[i] = finish(scene, cameraRays[i], shading[i], direct[i], 0, contexts[i]);
+    }
+}
+
+Color PhongIntegrator::finish(const Scene &scene, const Ray &ray, const Shading &s, const Color &direct, int depth,
+                              SampleContext &context) const {
+    const SurfaceInteraction &si = s.si;
+    const Material &m = *s.material;
+    const Vec3 &view = s.view, &n = s.n;
     const int maxBounces = scene.settings.maxBounces;
-
-    Vec3 view = -ray.d;
-    // Shade with the normal facing the viewer.
-    Vec3 n = faceForward(si.shadingNormal, view);
-    Color albedo = scene.surfaceColor(si);
-
-    Color local = albedo * scene.settings.ambient * m.kd + m.emission;
-    local += directLighting(scene, si, n, view, albedo, m, context);
+    Color local = s.albedo * scene.settings.ambient * m.kd + m.emission;
+    local += direct;
 
     auto spawn = [&](const Vec3 &direction) {
         return Ray{offsetRayOrigin(si.p, si.geometricNormal, direction), direction};

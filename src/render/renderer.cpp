@@ -1,5 +1,7 @@
 #include "raytracer/render/renderer.h"
 
+#include "raytracer/render/tonemap.h"
+
 #include <chrono>
 #include <thread>
 #include <vector>
@@ -22,14 +24,14 @@ std::vector<Tile> makeTiles(int width, int height, int size) {
 
 }  // namespace
 
-RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
-                RenderStatistics *statistics) {
+void renderTiles(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
+                 const TileSink &sink, RenderStatistics *statistics) {
     const Camera &camera = scene.camera;
     const int width = camera.width(), height = camera.height();
     const int spp = std::max(options.samplesPerPixel, 1);
     const PixelSamplePattern pattern(spp);
     const bool thinLens = camera.isThinLens();
-    RgbImage image(width, height);
+    const bool hashPixels = pattern.usesPixelHash();
     std::vector<Tile> tiles = makeTiles(width, height, std::max(options.tileSize, 1));
 
     int threadCount = options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency());
@@ -41,34 +43,65 @@ RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOp
     std::atomic<uint64_t> totalBad{0};
     auto start = std::chrono::steady_clock::now();
 
+    const size_t tileSize = size_t(std::max(options.tileSize, 1));
     auto worker = [&]() {
         uint64_t rays = 0, bad = 0;
+        std::vector<float> tileRgb(tileSize * tileSize * 3);
         for (;;) {
             size_t t = nextTile.fetch_add(1, std::memory_order_relaxed);
             if (t >= tiles.size()) break;
             const Tile &tile = tiles[t];
-            for (int y = tile.y0; y < tile.y1; ++y) {
-                for (int x = tile.x0; x < tile.x1; ++x) {
-                    uint64_t pixelIndex = uint64_t(y) * uint64_t(width) + uint64_t(x);
-                    uint64_t pixelHash = mix64(options.seed ^ mix64(pixelIndex + 1));
-                    uint64_t seedOfPixel = pixelSeed(options.seed, pixelIndex);
-                    Color sum(0);
-                    for (int s = 0; s < spp; ++s) {
-                        SampleContext context{sampleRng(seedOfPixel, uint64_t(s))};
-                        Vec2 offset = pattern.position(s, pixelHash, context.rng);
-                        // A pinhole has no lens to sample (and its streams stay shorter).
-                        Vec2 lens(Float(0.5), Float(0.5));
-                        if (thinLens) lens = Vec2(context.rng.uniform(), context.rng.uniform());
-                        Ray ray = camera.generateRay(Float(x) + offset.x, Float(y) + offset.y, lens);
-                        Color value = integrator.radiance(scene, ray, context);
-                        rays += context.rays;
-                        if (isFinite(value)) sum += value;
-                        else ++bad;
+            const int tileWidth = tile.x1 - tile.x0;
+            // 4x2 pixel blocks: their camera rays (and their shadow rays) stay
+            // coherent enough to be traced together. Lane k is pixel
+            // (x + k % 4, y + k / 4).
+            for (int y = tile.y0; y < tile.y1; y += 2) {
+                for (int x = tile.x0; x < tile.x1; x += 4) {
+                    uint32_t active = 0;
+                    uint64_t pixelHash[kRayBatch], seedOfPixel[kRayBatch];
+                    Color sum[kRayBatch];
+                    for (int k = 0; k < kRayBatch; ++k) {
+                        int px = x + k % 4, py = y + k / 4;
+                        if (px >= tile.x1 || py >= tile.y1) continue;
+                        active |= 1u << k;
+                        uint64_t pixelIndex = uint64_t(py) * uint64_t(width) + uint64_t(px);
+                        pixelHash[k] = hashPixels ? mix64(options.seed ^ mix64(pixelIndex + 1)) : 0;
+                        seedOfPixel[k] = pixelSeed(options.seed, pixelIndex);
+                        sum[k] = Color(0);
                     }
-                    Color mean = sum / Float(spp);
-                    for (int c = 0; c < 3; ++c) image.at(x, y, c) = float(mean[c]);
+                    for (int s = 0; s < spp; ++s) {
+                        SampleContext contexts[kRayBatch];
+                        Ray cameraRays[kRayBatch];
+                        Color values[kRayBatch];
+                        for (uint32_t m = active; m; m &= m - 1) {
+                            int k = countTrailingZeros(m);
+                            SampleContext &context = contexts[k];
+                            context.rng = sampleRng(seedOfPixel[k], uint64_t(s));
+                            Vec2 offset = pattern.position(s, pixelHash[k], context.rng);
+                            // A pinhole has no lens to sample (and its streams stay shorter).
+                            Vec2 lens(Float(0.5), Float(0.5));
+                            if (thinLens) lens = Vec2(context.rng.uniform(), context.rng.uniform());
+                            cameraRays[k] = camera.generateRay(Float(x + k % 4) + offset.x,
+                                                               Float(y + k / 4) + offset.y, lens);
+                        }
+                        integrator.radianceBatch(scene, cameraRays, active, contexts, values);
+                        for (uint32_t m = active; m; m &= m - 1) {
+                            int k = countTrailingZeros(m);
+                            rays += contexts[k].rays;
+                            if (isFinite(values[k])) sum[k] += values[k];
+                            else ++bad;
+                        }
+                    }
+                    for (uint32_t m = active; m; m &= m - 1) {
+                        int k = countTrailingZeros(m);
+                        Color mean = sum[k] / Float(spp);
+                        float *out = &tileRgb[(size_t(y + k / 4 - tile.y0) * size_t(tileWidth) +
+                                               size_t(x + k % 4 - tile.x0)) * 3];
+                        for (int c = 0; c < 3; ++c) out[c] = float(mean[c]);
+                    }
                 }
             }
+            sink(tile.x0, tile.y0, tile.x1, tile.y1, tileRgb.data());
             tilesDone.fetch_add(1, std::memory_order_release);
             totalRays.fetch_add(rays, std::memory_order_relaxed);
             rays = 0;
@@ -98,6 +131,36 @@ RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOp
         statistics->threads = threadCount;
         statistics->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
+}
+
+RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
+                RenderStatistics *statistics) {
+    RgbImage image(scene.camera.width(), scene.camera.height());
+    renderTiles(
+        scene, integrator, options,
+        [&](int x0, int y0, int x1, int y1, const float *rgb) {
+            size_t row = size_t(x1 - x0) * 3;
+            for (int y = y0; y < y1; ++y, rgb += row) std::copy(rgb, rgb + row, &image.at(x0, y, 0));
+        },
+        statistics);
+    return image;
+}
+
+Rgb8Image renderDisplay(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
+                        RenderStatistics *statistics) {
+    Rgb8Image image;
+    image.width = scene.camera.width();
+    image.height = scene.camera.height();
+    image.pixels.resize(size_t(image.width) * size_t(image.height) * 3);
+    const DisplayMapping mapping(scene.settings, integrator.toneMapped());
+    renderTiles(
+        scene, integrator, options,
+        [&](int x0, int y0, int x1, int y1, const float *rgb) {
+            size_t row = size_t(x1 - x0) * 3;
+            for (int y = y0; y < y1; ++y, rgb += row)
+                mapping.apply(rgb, row, &image.pixels[(size_t(y) * size_t(image.width) + size_t(x0)) * 3]);
+        },
+        statistics);
     return image;
 }
 

@@ -32,24 +32,29 @@ uint8_t quantize(Float v) {
     return uint8_t(int(Float(255.999) * v));
 }
 
+DisplayMapping::DisplayMapping(const RenderSettings &settings, bool toneMapped)
+    : settings_(settings),
+      toneMapped_(toneMapped),
+      plain_(!toneMapped ||
+             (settings.toneMapping == ToneMapping::Linear && !settings.srgb && settings.gamma == 1)) {}
+
+void DisplayMapping::apply(const float *radiance, size_t count, uint8_t *out) const {
+    if (plain_) {
+        // Linear, gamma 1 (the coursework default): exposure and clamp only.
+        const Float exposure = toneMapped_ ? settings_.exposure : 1;
+        for (size_t i = 0; i < count; ++i) out[i] = quantize(exposure * radiance[i]);
+        return;
+    }
+    for (size_t i = 0; i < count; ++i)
+        out[i] = quantize(applyGamma(toneMap(settings_.exposure * Float(radiance[i]), settings_.toneMapping), settings_));
+}
+
 Rgb8Image toDisplayImage(const RgbImage &radiance, const RenderSettings &settings, bool toneMapped) {
     Rgb8Image out;
     out.width = radiance.width;
     out.height = radiance.height;
     out.pixels.resize(radiance.pixels.size());
-    const bool plain = !toneMapped || (settings.toneMapping == ToneMapping::Linear && !settings.srgb &&
-                                       settings.gamma == 1);
-    if (plain) {
-        // Linear, gamma 1 (the coursework default): exposure and clamp only.
-        const Float exposure = toneMapped ? settings.exposure : 1;
-        for (size_t i = 0; i < radiance.pixels.size(); ++i) out.pixels[i] = quantize(exposure * radiance.pixels[i]);
-        return out;
-    }
-    for (size_t i = 0; i < radiance.pixels.size(); ++i) {
-        Float v = Float(radiance.pixels[i]);
-        if (toneMapped) v = applyGamma(toneMap(settings.exposure * v, settings.toneMapping), settings);
-        out.pixels[i] = quantize(v);
-    }
+    DisplayMapping(settings, toneMapped).apply(radiance.pixels.data(), radiance.pixels.size(), out.pixels.data());
     return out;
 }
 

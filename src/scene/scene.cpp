@@ -1,5 +1,7 @@
 #include "raytracer/scene/scene.h"
 
+#include <chrono>
+
 namespace rt {
 
 void areaLightGrid(int samples, int *columns, int *rows) {
@@ -11,6 +13,7 @@ void areaLightGrid(int samples, int *columns, int *rows) {
 }
 
 void Scene::build() {
+    auto start = std::chrono::steady_clock::now();
     std::vector<uint32_t> triangleIds(triangles.size());
     for (size_t i = 0; i < triangles.size(); ++i)
         triangleIds[i] = makePrimitiveId(PrimitiveKind::Triangle, uint32_t(i));
@@ -31,6 +34,7 @@ void Scene::build() {
 
     hasTranslucent_ = false;
     for (const Material &m : materials) hasTranslucent_ |= m.opacity < 1;
+    buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 inline bool Scene::intersectPrimitive(uint32_t id, const Ray &ray, Float tMax, Hit *hit) const {
@@ -54,6 +58,19 @@ bool Scene::intersect(const Ray &ray, Float tMax, Hit *hit) const {
 
 bool Scene::occluded(const Ray &ray, Float tMax) const {
     return bvh_.occluded(ray, tMax, [this](uint32_t id, const Ray &r, Float limit) {
+        Hit scratch;
+        return intersectPrimitive(id, r, limit, &scratch);
+    });
+}
+
+uint32_t Scene::intersectBatch(const Ray *rays, const Float *tMax, uint32_t active, Hit *hits) const {
+    return bvh_.intersectBatch(rays, tMax, active, hits, [this](uint32_t id, const Ray &r, Float limit, Hit *candidate) {
+        return intersectPrimitive(id, r, limit, candidate);
+    });
+}
+
+uint32_t Scene::occludedBatch(const Ray *rays, const Float *tMax, uint32_t active) const {
+    return bvh_.occludedBatch(rays, tMax, active, [this](uint32_t id, const Ray &r, Float limit) {
         Hit scratch;
         return intersectPrimitive(id, r, limit, &scratch);
     });

@@ -3,7 +3,9 @@
 // grid of coplanar shared-edge triangles and mixed scenes of spheres,
 // cylinders and triangles. Closest hit and shadow (any-hit) answers must
 // agree; rays start inside and outside the boxes, run parallel to the axes,
-// and have very long and very short tMax.
+// and have very long and very short tMax. The batch walk (eight rays
+// together) must give every ray the same answers, on random and on
+// renderer-like coherent batches.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -102,43 +104,115 @@ std::vector<RayCase> randomRays(const Aabb &bounds, int count, uint32_t seed, Fl
     return rays;
 }
 
-// Runs every ray through the scene's BVH and brute force; returns the
-// number of closest hits, so a test can check that it exercised hits.
+// Checks one BVH answer (closest hit `a` with `actual`, and `occluded`)
+// against brute force's for the same ray; returns whether all agree.
+bool agreesWithBruteForce(bool e, const Hit &expected, bool a, const Hit &actual, bool occluded) {
+    bool ok = true;
+    EXPECT_EQ(a, e) << (ok = false, "closest-hit hit/miss differs");
+    EXPECT_EQ(occluded, e) << (ok = false, "occluded differs");
+    if (a && e) {
+        double scale = std::max(1.0, double(std::abs(expected.t)));
+        EXPECT_NEAR(actual.t, expected.t, 1e-5 * scale) << (ok = false, "t differs");
+        // The same primitive, unless two primitives are hit at the same t.
+        // Barycentrics: grazing hits (small det) lose a few bits more than t
+        // between the packet and the scalar test (measured up to 1.4e-4).
+        if (actual.primitive == expected.primitive) {
+            if (primitiveKind(actual.primitive) == PrimitiveKind::Triangle) {
+                EXPECT_NEAR(actual.b1, expected.b1, 3e-4) << (ok = false, "b1 differs");
+                EXPECT_NEAR(actual.b2, expected.b2, 3e-4) << (ok = false, "b2 differs");
+            }
+            if (primitiveKind(actual.primitive) == PrimitiveKind::Cylinder) {
+                EXPECT_EQ(actual.b1, expected.b1) << (ok = false, "cylinder part differs");
+            }
+        }
+        // Otherwise two primitives tie at this t, which the check of t covers.
+    }
+    return ok;
+}
+
+::testing::Message describe(size_t i, const RayCase &c) {
+    return ::testing::Message() << "ray " << i << " o=(" << c.ray.o.x << ", " << c.ray.o.y << ", " << c.ray.o.z
+                                << ") d=(" << c.ray.d.x << ", " << c.ray.d.y << ", " << c.ray.d.z
+                                << ") tMax=" << c.tMax;
+}
+
+// Runs every ray through the scene's BVH, one by one and in batches of up
+// to kRayBatch (consecutive rays; some batches with lanes left out), and
+// through brute force; returns the number of closest hits, so a test can
+// check that it exercised hits.
 int compareWithBruteForce(const Scene &scene, const std::vector<RayCase> &rays) {
     BruteForce brute{scene};
+    std::vector<Hit> expected(rays.size());
+    std::vector<char> expectedHit(rays.size());
+    for (size_t i = 0; i < rays.size(); ++i) expectedHit[i] = brute.intersect(rays[i].ray, rays[i].tMax, &expected[i]);
+
     int hits = 0, mismatches = 0;
     for (size_t i = 0; i < rays.size() && mismatches < 10; ++i) {
         const RayCase &c = rays[i];
-        Hit expected, actual;
-        bool e = brute.intersect(c.ray, c.tMax, &expected);
+        Hit actual;
         bool a = scene.intersect(c.ray, c.tMax, &actual);
         bool occluded = scene.occluded(c.ray, c.tMax);
-        SCOPED_TRACE(::testing::Message() << "ray " << i << " o=(" << c.ray.o.x << ", " << c.ray.o.y << ", "
-                                          << c.ray.o.z << ") d=(" << c.ray.d.x << ", " << c.ray.d.y << ", "
-                                          << c.ray.d.z << ") tMax=" << c.tMax);
-        bool ok = true;
-        EXPECT_EQ(a, e) << (ok = false, "closest-hit hit/miss differs");
-        EXPECT_EQ(occluded, e) << (ok = false, "occluded differs");
-        if (a && e) {
-            ++hits;
-            double scale = std::max(1.0, double(std::abs(expected.t)));
-            EXPECT_NEAR(actual.t, expected.t, 1e-5 * scale) << (ok = false, "t differs");
-            // The same primitive, unless two primitives are hit at the same t.
-            if (actual.primitive == expected.primitive) {
-                if (primitiveKind(actual.primitive) == PrimitiveKind::Triangle) {
-                    EXPECT_NEAR(actual.b1, expected.b1, 1e-4) << (ok = false, "b1 differs");
-                    EXPECT_NEAR(actual.b2, expected.b2, 1e-4) << (ok = false, "b2 differs");
-                }
-                if (primitiveKind(actual.primitive) == PrimitiveKind::Cylinder) {
-                    EXPECT_EQ(actual.b1, expected.b1) << (ok = false, "cylinder part differs");
-                }
-            }
-            // Otherwise two primitives tie at this t, which the check of t covers.
-        }
-        if (!ok) ++mismatches;
+        SCOPED_TRACE(describe(i, c));
+        if (!agreesWithBruteForce(expectedHit[i], expected[i], a, actual, occluded)) ++mismatches;
+        hits += a && expectedHit[i];
     }
     EXPECT_EQ(mismatches, 0);
+
+    mismatches = 0;
+    for (size_t first = 0; first < rays.size() && mismatches < 10; first += kRayBatch) {
+        size_t count = std::min(rays.size() - first, size_t(kRayBatch));
+        Ray batch[kRayBatch];
+        Float tMax[kRayBatch];
+        Hit batchHits[kRayBatch];
+        uint32_t active = (1u << count) - 1;
+        // Every third batch leaves some lanes out (never all of them).
+        if ((first / kRayBatch) % 3 == 1) active &= uint32_t(first * 2654435761u >> 7) | 1u;
+        for (size_t k = 0; k < count; ++k) {
+            batch[k] = rays[first + k].ray;
+            tMax[k] = rays[first + k].tMax;
+        }
+        uint32_t hitMask = scene.intersectBatch(batch, tMax, active, batchHits);
+        uint32_t blockedMask = scene.occludedBatch(batch, tMax, active);
+        EXPECT_EQ(hitMask & ~active, 0u) << "a lane left out reports a hit";
+        EXPECT_EQ(blockedMask & ~active, 0u) << "a lane left out reports a blocker";
+        for (size_t k = 0; k < count; ++k) {
+            if (!(active >> k & 1)) continue;
+            size_t i = first + k;
+            SCOPED_TRACE(describe(i, rays[i]) << " (batch lane " << k << ")");
+            if (!agreesWithBruteForce(expectedHit[i], expected[i], hitMask >> k & 1, batchHits[k], blockedMask >> k & 1))
+                ++mismatches;
+        }
+    }
+    EXPECT_EQ(mismatches, 0) << "in batches";
     return hits;
+}
+
+// Batches as the renderer makes them: the camera rays of 4x2 pixel blocks
+// (one origin, nearly equal directions) and shadow rays from nearby points
+// to one light, over a grid that covers the scene's box.
+std::vector<RayCase> coherentRays(const Aabb &bounds, int blocks, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> unit(0, 1);
+    Vec3 centre = (bounds.lo + bounds.hi) * Float(0.5);
+    Float diagonal = length(bounds.diagonal());
+    Vec3 eye = centre + normalize(Vec3(Float(0.55), Float(0.45), 1)) * (diagonal * Float(1.2));
+    Vec3 light = centre + normalize(Vec3(Float(-0.45), 1, Float(0.55))) * (diagonal * Float(0.9));
+    std::vector<RayCase> rays;
+    for (int b = 0; b < blocks; ++b) {
+        Vec3 target = bounds.lo + bounds.diagonal() * Vec3(Float(unit(rng)), Float(unit(rng)), Float(unit(rng)));
+        Float pixel = diagonal * Float(0.002);
+        bool shadow = b % 2 == 1;
+        for (int k = 0; k < kRayBatch; ++k) {
+            Vec3 p = target + Vec3(Float(k % 4), Float(k / 4), 0) * pixel;
+            RayCase c;
+            c.ray.o = shadow ? p : eye;
+            Vec3 d = shadow ? light - p : p - eye;
+            c.ray.d = normalize(d);
+            c.tMax = shadow ? length(d) : kInfinity;
+            rays.push_back(c);
+        }
+    }
+    return rays;
 }
 
 TriangleGeometry randomTriangle(std::mt19937 &rng, Float size) {
@@ -242,6 +316,34 @@ TEST(BvhVsBruteForce, MixedSpheresCylindersTriangles) {
     addSphereMesh(&scene, Vec3(2, 2, 2), Float(0.7), 16, 32);
     scene.build();
     EXPECT_GT(compareWithBruteForce(scene, randomRays(sceneBounds(scene), 25000, 4)), 3000);
+}
+
+TEST(BvhVsBruteForce, CoherentBatches) {
+    Scene scene = sceneWithMaterial();
+    addSphereMesh(&scene, Vec3(0, 0, 0), 1, 40, 80);
+    for (int i = 0; i < 30; ++i) {
+        Sphere s;
+        s.center = Vec3(Float(i % 6) - Float(2.5), Float(i / 6) * Float(0.3) - Float(0.6), Float(1.3));
+        s.radius = Float(0.12);
+        scene.spheres.push_back(s);
+    }
+    Cylinder c;
+    c.center = Vec3(0, Float(-1.2), 0);
+    c.axis = Vec3(0, 1, 0);
+    c.radius = Float(1.5);
+    c.halfHeight = Float(0.05);
+    scene.cylinders.push_back(c);
+    scene.build();
+    EXPECT_GT(compareWithBruteForce(scene, coherentRays(sceneBounds(scene), 4000, 8)), 8000);
+}
+
+TEST(BvhBatch, TransposeBits) {
+    std::mt19937_64 rng(3);
+    for (int trial = 0; trial < 200; ++trial) {
+        uint64_t m = rng(), t = transposeBits8x8(m);
+        for (int r = 0; r < 8; ++r)
+            for (int c = 0; c < 8; ++c) ASSERT_EQ(m >> (8 * r + c) & 1, t >> (8 * c + r) & 1) << r << "," << c;
+    }
 }
 
 TEST(BvhVsBruteForce, SinglePrimitivesAndEmptyScene) {

@@ -202,6 +202,47 @@ TEST(RenderLoop, NaNSamplesAreDroppedAndCounted) {
     EXPECT_EQ(dropped, stats.badSamples);
 }
 
+// Tracing the camera rays of a 4x2 block together must give each ray what
+// tracing it alone gives, bit for bit: point and area lights, mirrors,
+// glass, meshes and, in binary mode, plain hits.
+TEST(RenderLoop, BatchedRaysMatchSingleRays) {
+    for (const char *name : {"jsons/tabletop_phong.json", "jsons/area_light.json", "jsons/refraction.json",
+                             "jsons/tabletop.json", "jsons/binary_shapes.json", "TestSuite/mirror_chain.json"}) {
+        SCOPED_TRACE(name);
+        Scene scene = loadScene((kSourceDir / name).string());
+        auto integrator = makeIntegrator(scene);
+        const Camera &camera = scene.camera;
+        int compared = 0, hit = 0;
+        for (int y = 0; y + 1 < camera.height(); y += 6) {
+            for (int x = 0; x + 3 < camera.width(); x += 12) {
+                Ray rays[kRayBatch];
+                SampleContext batch[kRayBatch], single[kRayBatch];
+                for (int k = 0; k < kRayBatch; ++k) {
+                    rays[k] = camera.generateRay(Float(x + k % 4) + Float(0.5), Float(y + k / 4) + Float(0.5),
+                                                 Vec2(Float(0.5), Float(0.5)));
+                    batch[k].rng = single[k].rng = Rng(uint64_t(x * 7919 + y), uint64_t(k));
+                }
+                // Lanes 2 and 5 left out of every other block.
+                uint32_t active = (x / 12) % 2 ? 0xFFu : 0xDBu;
+                Color values[kRayBatch];
+                integrator->radianceBatch(scene, rays, active, batch, values);
+                for (int k = 0; k < kRayBatch; ++k) {
+                    if (!(active >> k & 1)) continue;
+                    Color expected = integrator->radiance(scene, rays[k], single[k]);
+                    ASSERT_EQ(values[k].x, expected.x) << "pixel " << x + k % 4 << "," << y + k / 4;
+                    ASSERT_EQ(values[k].y, expected.y) << "pixel " << x + k % 4 << "," << y + k / 4;
+                    ASSERT_EQ(values[k].z, expected.z) << "pixel " << x + k % 4 << "," << y + k / 4;
+                    ASSERT_EQ(batch[k].rays, single[k].rays);
+                    ++compared;
+                    hit += !(expected == scene.settings.background);
+                }
+            }
+        }
+        EXPECT_GT(compared, 500);
+        EXPECT_GT(hit, compared / 10);
+    }
+}
+
 // --- reference images ---------------------------------------------------------
 
 void expectMatchesReference(const fs::path &scenePath, const fs::path &referencePath) {

@@ -24,6 +24,21 @@ struct AcceptAll {
     bool operator()(uint32_t) const { return true; }
 };
 
+// The most rays Bvh::intersectBatch / occludedBatch take at once.
+constexpr int kRayBatch = 8;
+
+// Bit (8 r + c) of m moves to bit (8 c + r): the 8x8 bit matrix transposed
+// (Warren, "Hacker's Delight", 7-3).
+inline uint64_t transposeBits8x8(uint64_t m) {
+    uint64_t t = (m ^ (m >> 7)) & 0x00AA00AA00AA00AAULL;
+    m ^= t ^ (t << 7);
+    t = (m ^ (m >> 14)) & 0x0000CCCC0000CCCCULL;
+    m ^= t ^ (t << 14);
+    t = (m ^ (m >> 28)) & 0x00000000F0F0F0F0ULL;
+    m ^= t ^ (t << 28);
+    return m;
+}
+
 class Bvh {
 public:
     // Triangle i reports triangleIds[i] as Hit::primitive; the other
@@ -54,8 +69,37 @@ public:
     template <typename OtherFn, typename AcceptFn = AcceptAll>
     bool occluded(const Ray &ray, Float tMax, OtherFn &&other, AcceptFn &&accept = AcceptAll()) const;
 
+    // Up to kRayBatch rays walked through the tree together: coherent rays
+    // (the camera rays of neighbouring pixels, their shadow rays to one
+    // light) share every node visit, and the box tests of different rays,
+    // being independent, overlap in the CPU instead of each waiting on its
+    // own chain. Ray i takes part when bit i of `active` is set. Each ray
+    // gets the answer intersect() / occluded() would give it (the same
+    // primitive, t and barycentrics; between primitives hit at exactly the
+    // same t either may be reported).
+    // Closest hits: returns the mask of rays that hit, with hits[i] filled.
+    template <typename OtherFn>
+    uint32_t intersectBatch(const Ray *rays, const Float *tMax, uint32_t active, Hit *hits, OtherFn &&other) const;
+    // Returns the mask of rays blocked before their tMax.
+    template <typename OtherFn>
+    uint32_t occludedBatch(const Ray *rays, const Float *tMax, uint32_t active, OtherFn &&other) const;
+
 private:
     static constexpr int kStackSize = (kBranching - 1) * kMaxTreeDepth + 1;
+    // The per-ray constants of a batch, set up for the active rays only.
+    struct BatchRays {
+        NodeRay nodeRays[kRayBatch];
+        PacketRay packetRays[kRayBatch];
+        Float limit[kRayBatch];  // the box-test limit, tMax widened
+        BatchRays(const Ray *rays, const Float *tMax, uint32_t active) {
+            for (uint32_t m = active; m; m &= m - 1) {
+                int r = countTrailingZeros(m);
+                nodeRays[r] = NodeRay(rays[r]);
+                packetRays[r] = PacketRay(rays[r]);
+                limit[r] = tMax[r] * kBoxWiden;
+            }
+        }
+    };
     struct StackEntry {
         NodeRef ref;
         Float tNear;
@@ -83,6 +127,13 @@ private:
         (void)ref;
 #endif
     }
+
+    // The batch walk: `leaf(ref, r)` handles a leaf for ray r, and returns
+    // true when that ray is done (a shadow ray found a blocker); the walk
+    // ends when all are. limit[r] is ray r's box-test limit, which the leaf
+    // may shrink.
+    template <typename LeafFn>
+    void traverseBatch(const NodeRay *nodeRays, const Float *limit, uint32_t active, LeafFn &&leaf) const;
 
     std::vector<WideNode> nodes_;  // root at 0
     std::vector<TrianglePacket> packets_;
@@ -206,6 +257,124 @@ bool Bvh::occluded(const Ray &ray, Float tMax, OtherFn &&other, AcceptFn &&accep
                 if (occludesPacket(packets_[i], packetRay, *limit, accept)) return blocked = true;
         }
         return false;
+    });
+    return blocked;
+}
+
+template <typename LeafFn>
+void Bvh::traverseBatch(const NodeRay *nodeRays, const Float *limit, uint32_t active, LeafFn &&leaf) const {
+    if (nodes_.empty() || active == 0) return;
+    struct BatchEntry {
+        NodeRef ref;
+        uint32_t rays;
+        Float tNear;
+    };
+    BatchEntry stack[kStackSize];
+    int top = 0;
+    uint32_t alive = active;
+    NodeRef current = 0;
+    uint32_t rays = active;
+    alignas(32) Float tNear[kRayBatch][kBranching];
+    for (;;) {
+        bool descending = true;
+        while (!isLeaf(current)) {
+            const WideNode &node = nodes_[current];
+            // Row r of the matrix: the children ray r enters.
+            uint64_t matrix = 0;
+            for (uint32_t m = rays; m; m &= m - 1) {
+                int r = countTrailingZeros(m);
+                matrix |= uint64_t(nodeRays[r].hits(node, limit[r], tNear[r])) << (8 * r);
+            }
+            // Row c now: the rays that enter child c.
+            matrix = transposeBits8x8(matrix);
+            if (matrix == 0) {
+                descending = false;
+                break;
+            }
+            int base = top;
+            for (int c = 0; c < kBranching; ++c) {
+                uint32_t childRays = uint32_t(matrix >> (8 * c)) & 0xFFu;
+                if (!childRays) continue;
+                // Nearest first, by the entry distance of the child's first ray.
+                BatchEntry e{node.child[c], childRays, tNear[countTrailingZeros(childRays)][c]};
+                int j = top++;
+                for (; j > base && stack[j - 1].tNear < e.tNear; --j) stack[j] = stack[j - 1];
+                stack[j] = e;
+            }
+            for (int i = base; i < top - 1; ++i) prefetch(stack[i].ref);
+            --top;
+            current = stack[top].ref;
+            rays = stack[top].rays;
+        }
+        if (descending) {
+            for (uint32_t m = rays; m; m &= m - 1) {
+                int r = countTrailingZeros(m);
+                if (leaf(current, r)) alive &= ~(1u << r);
+            }
+            if (alive == 0) return;
+        }
+        for (;;) {
+            if (top == 0) return;
+            const BatchEntry &e = stack[--top];
+            rays = e.rays & alive;
+            if (rays) {
+                current = e.ref;
+                break;
+            }
+        }
+    }
+}
+
+template <typename OtherFn>
+uint32_t Bvh::intersectBatch(const Ray *rays, const Float *tMax, uint32_t active, Hit *hits, OtherFn &&other) const {
+    BatchRays batch(rays, tMax, active);
+    Float closest[kRayBatch];
+    for (uint32_t m = active; m; m &= m - 1) {
+        int r = countTrailingZeros(m);
+        closest[r] = tMax[r];
+    }
+    uint32_t found = 0;
+    traverseBatch(batch.nodeRays, batch.limit, active, [&](NodeRef ref, int r) {
+        uint32_t begin = leafBegin(ref), end = begin + leafCount(ref);
+        bool hit = false;
+        if (isOtherLeaf(ref)) {
+            for (uint32_t i = begin; i < end; ++i) {
+                Hit candidate;
+                if (other(otherIds_[i], rays[r], closest[r], &candidate)) {
+                    candidate.primitive = otherIds_[i];
+                    hits[r] = candidate;
+                    closest[r] = candidate.t;
+                    hit = true;
+                }
+            }
+        } else {
+            for (uint32_t i = begin; i < end; ++i)
+                hit |= intersectPacket(packets_[i], batch.packetRays[r], closest[r], &hits[r], AcceptAll());
+        }
+        if (hit) {
+            found |= 1u << r;
+            batch.limit[r] = closest[r] * kBoxWiden;
+        }
+        return false;
+    });
+    return found;
+}
+
+template <typename OtherFn>
+uint32_t Bvh::occludedBatch(const Ray *rays, const Float *tMax, uint32_t active, OtherFn &&other) const {
+    BatchRays batch(rays, tMax, active);
+    uint32_t blocked = 0;
+    traverseBatch(batch.nodeRays, batch.limit, active, [&](NodeRef ref, int r) {
+        uint32_t begin = leafBegin(ref), end = begin + leafCount(ref);
+        bool hit = false;
+        if (isOtherLeaf(ref)) {
+            for (uint32_t i = begin; i < end && !hit; ++i) hit = other(otherIds_[i], rays[r], tMax[r]);
+        } else {
+            for (uint32_t i = begin; i < end && !hit; ++i)
+                hit = occludesPacket(packets_[i], batch.packetRays[r], tMax[r], AcceptAll());
+        }
+        if (hit) blocked |= 1u << r;
+        return hit;
     });
     return blocked;
 }

@@ -39,6 +39,7 @@ struct alignas(32) TrianglePacket {
 struct PacketRay {
 #ifdef RT_BVH_SSE
     __m128 o[3], d[3];
+    PacketRay() = default;
     explicit PacketRay(const Ray &ray) {
         for (int a = 0; a < 3; ++a) {
             o[a] = _mm_set1_ps(ray.o[a]);
@@ -47,6 +48,7 @@ struct PacketRay {
     }
 #else
     Ray ray;
+    PacketRay() = default;
     explicit PacketRay(const Ray &r) : ray(r) {}
 #endif
 };

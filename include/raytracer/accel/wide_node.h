@@ -51,6 +51,7 @@ struct NodeRay {
     Vec3 o, invD, invDFar;
 #endif
 
+    NodeRay() = default;
     explicit NodeRay(const Ray &ray) {
         for (int a = 0; a < 3; ++a) {
             Float inv = Float(1) / ray.d[a];

@@ -1,6 +1,6 @@
 // The command line of SCENE_FORMAT.md:
 //   raytracer SCENE.json [SAMPLES] [OUTPUT] [--threads N] [--seed S]
-//             [--ascii] [--quiet] [--help] [--version]
+//             [--ascii] [--quiet] [--timings] [--help] [--version]
 #pragma once
 
 #include <cstdint>
@@ -20,6 +20,7 @@ struct CommandLine {
     uint64_t seed = 0;
     bool ascii = false;
     bool quiet = false;
+    bool timings = false;  // phase times on stderr
     bool help = false;
     bool version = false;
 };

@@ -20,6 +20,12 @@ class Integrator {
 public:
     virtual ~Integrator() = default;
     virtual Color radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const = 0;
+    // The radiance of up to kRayBatch camera rays of neighbouring pixels
+    // (ray i when bit i of `active` is set) into out[i]; each result equals
+    // what radiance() gives that ray with contexts[i]. This one traces them
+    // one by one; integrators override it to trace coherent rays together.
+    virtual void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
+                               Color *out) const;
     // Whether the film applies exposure, tone mapping and gamma (binary
     // mode writes its colours as they are).
     virtual bool toneMapped() const { return true; }
@@ -29,6 +35,8 @@ public:
 class BinaryIntegrator final : public Integrator {
 public:
     Color radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const override;
+    void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
+                       Color *out) const override;
     bool toneMapped() const override { return false; }
 };
 
@@ -37,11 +45,31 @@ public:
 class PhongIntegrator final : public Integrator {
 public:
     Color radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const override;
+    // Camera rays and then their shadow rays to each point light go through
+    // the BVH together (unless the scene has translucent materials, whose
+    // shadows need transmittance()); reflected and refracted rays are traced
+    // one by one.
+    void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
+                       Color *out) const override;
+
+    // What shading a hit needs: the surface, its material, the viewer-facing
+    // normal, the direction to the viewer and the colour C.
+    struct Shading {
+        SurfaceInteraction si;
+        const Material *material;
+        Vec3 n, view;
+        Color albedo;
+    };
 
 private:
     Color trace(const Scene &scene, const Ray &ray, int depth, SampleContext &context) const;
-    Color directLighting(const Scene &scene, const SurfaceInteraction &si, const Vec3 &n, const Vec3 &view,
-                         const Color &albedo, const Material &m, SampleContext &context) const;
+    Shading shadingAt(const Scene &scene, const Ray &ray, const Hit &hit) const;
+    // One light's Blinn-Phong contribution, its shadow rays traced here.
+    Color lightContribution(const Scene &scene, const Shading &s, const Light &light, SampleContext &context) const;
+    // The ambient and emitted part plus `direct`, then mirror reflection,
+    // refraction and partial opacity, whose rays are traced recursively.
+    Color finish(const Scene &scene, const Ray &ray, const Shading &s, const Color &direct, int depth,
+                 SampleContext &context) const;
 };
 
 // Unbiased path tracing with next-event estimation and MIS (SCENE_FORMAT.md,

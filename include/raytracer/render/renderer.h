@@ -28,9 +28,24 @@ struct RenderStatistics {
     double seconds = 0;
 };
 
-// Renders the scene's camera view. Returns linear radiance per pixel (the
-// mean of its samples; a dropped NaN/Inf sample contributes nothing).
+// A finished tile [x0, x1) x [y0, y1): linear radiance per pixel (the mean
+// of its samples; a dropped NaN/Inf sample contributes nothing), 3 floats a
+// pixel, row-major within the tile. Called from the worker threads, each
+// tile once; tiles never overlap.
+using TileSink = std::function<void(int x0, int y0, int x1, int y1, const float *rgb)>;
+
+// Renders the scene's camera view tile by tile into `sink`.
+void renderTiles(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
+                 const TileSink &sink, RenderStatistics *statistics);
+
+// The whole view as linear radiance.
 RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
                 RenderStatistics *statistics);
+
+// The whole view as the 8-bit image of PPM/PNG output, tone mapped by the
+// workers as tiles finish: no full-size float image is ever made (on a VM
+// first touching 11 MB of it costs ~6 ms).
+Rgb8Image renderDisplay(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
+                        RenderStatistics *statistics);
 
 }  // namespace rt

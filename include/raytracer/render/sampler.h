@@ -21,6 +21,8 @@ inline uint64_t mix64(uint64_t x) {
 // PCG32 (O'Neill 2014), seeded from the hash of its coordinates.
 class Rng {
 public:
+    // A placeholder, to be assigned a seeded generator before use.
+    Rng() : state_(0), inc_(1) {}
     Rng(uint64_t seed, uint64_t stream) {
         state_ = 0;
         inc_ = (stream << 1) | 1;
@@ -58,6 +60,8 @@ public:
     explicit PixelSamplePattern(int count);
     Vec2 position(int index, uint64_t pixelHash, Rng &rng) const;
     int count() const { return count_; }
+    // Whether position() reads pixelHash (only the rotated sequence does).
+    bool usesPixelHash() const { return count_ > 1 && gridSize_ == 0; }
 
 private:
     int count_;

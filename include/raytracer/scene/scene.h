@@ -75,6 +75,13 @@ public:
     bool intersect(const Ray &ray, Float tMax, Hit *hit) const;
     // Any hit with 0 < t < tMax (shadow rays).
     bool occluded(const Ray &ray, Float tMax) const;
+    // Up to kRayBatch coherent rays at once (see Bvh::intersectBatch): the
+    // mask of rays among `active` that hit (hits[i] filled) or are blocked.
+    uint32_t intersectBatch(const Ray *rays, const Float *tMax, uint32_t active, Hit *hits) const;
+    uint32_t occludedBatch(const Ray *rays, const Float *tMax, uint32_t active) const;
+    // Whether any material has opacity < 1 (shadow rays then need
+    // transmittance(), not occluded()).
+    bool hasTranslucent() const { return hasTranslucent_; }
     // Fraction of light that reaches distance tMax along the ray, through
     // surfaces with opacity < 1 (tinted by transmissionfilter); 0 if an
     // opaque surface is in the way.
@@ -88,6 +95,8 @@ public:
 
     size_t primitiveCount() const { return primitiveCount_; }
     const Bvh &bvh() const { return bvh_; }
+    // Wall time build() took (reported by --timings).
+    double buildSeconds() const { return buildSeconds_; }
 
 private:
     // One primitive, whatever its kind; the BVH calls it for spheres and
@@ -98,6 +107,7 @@ private:
     Bvh bvh_;
     size_t primitiveCount_ = 0;
     bool hasTranslucent_ = false;
+    double buildSeconds_ = 0;
 };
 
 }  // namespace rt
