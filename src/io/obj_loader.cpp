@@ -10,7 +10,8 @@
 #include <filesystem>
 #include <map>
 #include <set>
-#include <sstream>
+#include <istream>
+#include <streambuf>
 #include <utility>
 
 #include "raytracer/core/error.h"
@@ -33,6 +34,15 @@ using obj_detail::resolveAgainst;
 using obj_detail::scanMtl;
 using obj_detail::scanObj;
 
+// A read-only stream over a string, without copying it (tinyobjloader
+// takes its input as std::istream).
+class StringViewBuffer : public std::streambuf {
+public:
+    explicit StringViewBuffer(const std::string &text) {
+        char *begin = const_cast<char *>(text.data());  // never written: the buffer only reads
+        setg(begin, begin, begin + text.size());
+    }
+};
 // ---------------------------------------------------------------------------
 // MTL mapping
 
@@ -76,7 +86,8 @@ void loadLibrary(const std::string &path, const std::string &context, std::vecto
                  std::map<std::string, int> *byName, std::vector<MtlMaterial> *out) {
     std::string text = readTextFile(path, context, "material library");
     MtlScan scan = scanMtl(text, path);
-    std::istringstream stream(scan.text);
+    StringViewBuffer buffer(scan.text);
+    std::istream stream(&buffer);
     std::string warning, error;
     size_t first = materials->size();
     tinyobj::LoadMtl(byName, materials, &stream, &warning, &error);
@@ -154,7 +165,8 @@ ObjMesh loadObj(const std::string &path) {
     std::vector<tinyobj::material_t> materials;
     std::string warning, error;
     PreloadedMaterials reader(libraryMaterials, byName);
-    std::istringstream stream(scan.text);
+    StringViewBuffer buffer(scan.text);
+    std::istream stream(&buffer);
     if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warning, &error, &stream, &reader,
                           /*triangulate=*/false, /*default_vcols_fallback=*/false))
         throw InputError(path + ": " + (error.empty() ? "tinyobjloader failed" : error));

@@ -50,42 +50,49 @@ std::string readTextFile(const std::string &path, const std::string &context, co
 namespace {
 
 struct SourceLine {
-    int number;        // 1-based
-    std::string text;  // without line ending and comment
+    int number;             // 1-based
+    std::string_view text;  // without line ending and comment, in the cleaned text
 };
 
 // Splits exactly like tinyobjloader's safeGetline ("\n", "\r\n" or a lone
 // "\r" end a line), so line k here is line k there. A '#' that starts a
 // token begins a comment; tinyobjloader would read "f 1 2 3 # x" as a broken
-// face and "map_Kd a.png # x" as the file "a.png # x".
-std::vector<SourceLine> splitLines(const std::string &text, const std::string &path) {
+// face and "map_Kd a.png # x" as the file "a.png # x". `*cleaned` receives
+// what tinyobjloader should parse: every line without its comment, ended by
+// "\n"; the lines' views point into it.
+std::vector<SourceLine> splitLines(const std::string &text, const std::string &path, std::string *cleaned) {
     std::vector<SourceLine> lines;
+    // Each line keeps at most its own length plus one "\n", so the text
+    // never reallocates and the views stay valid.
+    cleaned->clear();
+    cleaned->reserve(text.size() + 1);
+    const char *data = text.data();
     // Windows tools may start the file with a UTF-8 byte order mark.
     size_t i = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
     int number = 0;
     while (i < text.size()) {
         ++number;
-        size_t end = text.find_first_of("\r\n", i);
-        if (end == std::string::npos) end = text.size();
-        std::string line = text.substr(i, end - i);
-        if (line.find('\0') != std::string::npos) fail(path, number, "unexpected NUL byte (is this a text file?)");
-        for (size_t k = 0; k < line.size(); ++k) {
-            if (line[k] == '#' && (k == 0 || line[k - 1] == ' ' || line[k - 1] == '\t')) {
-                line.resize(k);
+        size_t remaining = text.size() - i;
+        const void *newline = std::memchr(data + i, '\n', remaining);
+        size_t end = newline ? size_t(static_cast<const char *>(newline) - data) : text.size();
+        if (const void *cr = std::memchr(data + i, '\r', end - i)) end = size_t(static_cast<const char *>(cr) - data);
+        std::string_view line(data + i, end - i);
+        if (std::memchr(line.data(), '\0', line.size()))
+            fail(path, number, "unexpected NUL byte (is this a text file?)");
+        for (size_t k = line.find('#'); k != std::string_view::npos; k = line.find('#', k + 1)) {
+            if (k == 0 || line[k - 1] == ' ' || line[k - 1] == '\t') {
+                line = line.substr(0, k);
                 break;
             }
         }
-        lines.push_back({number, std::move(line)});
+        size_t start = cleaned->size();
+        cleaned->append(line);
+        cleaned->push_back('\n');
+        lines.push_back({number, std::string_view(cleaned->data() + start, line.size())});
         i = end + 1;
         if (end < text.size() && text[end] == '\r' && i < text.size() && text[i] == '\n') ++i;
     }
     return lines;
-}
-
-std::string joinLines(const std::vector<SourceLine> &lines) {
-    std::string text;
-    for (const SourceLine &line : lines) text += line.text + "\n";
-    return text;
 }
 
 // tinyobjloader separates fields by blanks and tabs only.
@@ -143,32 +150,46 @@ std::string parseNumber(std::string_view s, double *value) {
     }
     if (!wellFormed || i != s.size()) return "expected a number, got " + quote(s);
     // from_chars is independent of the locale, unlike strtod; it takes no
-    // '+'. long double has the range to tell "too big" from "too small".
-    long double wide = 0;
-    size_t from = s[0] == '+' ? 1 : 0;
-    if (std::from_chars(s.data() + from, s.data() + s.size(), wide).ec != std::errc() ||
-        std::abs(wide) > (long double)std::numeric_limits<tinyobj::real_t>::max())
+    // '+'. Beyond double range, long double tells "too big" from "too small".
+    const char *first = s.data() + (s[0] == '+' ? 1 : 0), *last = s.data() + s.size();
+    double parsed = 0;
+    std::errc ec = std::from_chars(first, last, parsed).ec;
+    if (ec == std::errc::result_out_of_range) {
+        long double wide = 0;
+        ec = std::from_chars(first, last, wide).ec;
+        parsed = std::abs(wide) > (long double)std::numeric_limits<double>::max() ? HUGE_VAL : double(wide);
+    }
+    if (ec != std::errc() || std::abs(parsed) > double(std::numeric_limits<tinyobj::real_t>::max()))
         return "the number " + quote(s) + " is out of range";
-    *value = double(wide);
+    *value = parsed;
     return "";
 }
 
-// Reads tokens[first..] as numbers; their count must be one of `counts`.
-std::vector<double> numbersOf(const std::vector<std::string_view> &tokens, size_t first,
-                              std::initializer_list<size_t> counts, const std::string &path, int line) {
-    std::vector<double> values;
+// Checks that tokens[first..] are numbers and that their count is one of
+// `counts`; stores them in values[] when given (room for tokens.size() - first).
+void checkNumbers(const std::vector<std::string_view> &tokens, size_t first, std::initializer_list<size_t> counts,
+                  const std::string &path, int line, double *values = nullptr) {
     for (size_t i = first; i < tokens.size(); ++i) {
         double value = 0;
         std::string problem = parseNumber(tokens[i], &value);
         if (!problem.empty()) fail(path, line, std::string(tokens[0]) + ": " + problem);
-        values.push_back(value);
+        if (values) values[i - first] = value;
     }
+    size_t found = tokens.size() - first;
     for (size_t count : counts)
-        if (values.size() == count) return values;
+        if (found == count) return;
     std::string expected;
     for (size_t count : counts) expected += (expected.empty() ? "" : " or ") + std::to_string(count);
     expected += *std::prev(counts.end()) == 1 ? " number" : " numbers";
-    fail(path, line, std::string(tokens[0]) + ": expected " + expected + ", got " + std::to_string(values.size()));
+    fail(path, line, std::string(tokens[0]) + ": expected " + expected + ", got " + std::to_string(found));
+}
+
+// The same, returning the values.
+std::vector<double> numbersOf(const std::vector<std::string_view> &tokens, size_t first,
+                              std::initializer_list<size_t> counts, const std::string &path, int line) {
+    std::vector<double> values(tokens.size() - first);
+    checkNumbers(tokens, first, counts, path, line, values.data());
+    return values;
 }
 
 // ---------------------------------------------------------------------------
@@ -294,7 +315,8 @@ std::string resolveAgainst(const fs::path &folder, const std::string &name) {
 }
 
 ObjScan scanObj(const std::string &text, const std::string &path) {
-    std::vector<SourceLine> lines = splitLines(text, path);
+    ObjScan scan;
+    std::vector<SourceLine> lines = splitLines(text, path, &scan.text);
     AttributeCounts total;
     for (const SourceLine &line : lines) {
         std::string_view keyword = firstToken(line.text);
@@ -307,7 +329,6 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
         "o", "g", "s", "mg", "vp", "bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj",
         "ctech", "stech", "maplib", "usemap", "cstype", "deg", "bmat", "step", "parm", "trim", "hole",
         "scrv", "sp", "end", "con"};
-    ObjScan scan;
     AttributeCounts sofar;
     fs::path folder = fs::path(path).parent_path();
     std::vector<std::string_view> tokens;
@@ -318,15 +339,15 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
         int n = line.number;
         if (keyword == "v") {
             // x y z, with an optional w or an r g b colour (tinyobjloader's extension).
-            numbersOf(tokens, 1, {3, 4, 6}, path, n);
+            checkNumbers(tokens, 1, {3, 4, 6}, path, n);
             scan.vertexLine.push_back(n);
             ++sofar.v;
         } else if (keyword == "vn") {
-            numbersOf(tokens, 1, {3}, path, n);
+            checkNumbers(tokens, 1, {3}, path, n);
             scan.normalLine.push_back(n);
             ++sofar.vn;
         } else if (keyword == "vt") {
-            numbersOf(tokens, 1, {1, 2, 3}, path, n);
+            checkNumbers(tokens, 1, {1, 2, 3}, path, n);
             scan.uvLine.push_back(n);
             ++sofar.vt;
         } else if (keyword == "f") {
@@ -339,7 +360,7 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
             if (tokens.size() != 2) fail(path, n, "usemtl: expected one material name");
             scan.usemtls.push_back({n, std::string(tokens[1])});
         } else if (keyword == "mtllib") {
-            std::string_view rest = std::string_view(line.text).substr(line.text.find("mtllib") + 6);
+            std::string_view rest = line.text.substr(line.text.find("mtllib") + 6);
             std::vector<std::string> names = libraryNames(rest);
             if (names.empty()) fail(path, n, "mtllib: expected a file name");
             for (const std::string &name : names) scan.libraries.push_back({n, resolveAgainst(folder, name)});
@@ -351,7 +372,6 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
             fail(path, n, "unknown statement " + quote(keyword));
         }
     }
-    scan.text = joinLines(lines);
     return scan;
 }
 
@@ -385,8 +405,8 @@ void checkMtlRange(std::string_view key, const std::vector<double> &v, const std
 }  // namespace
 
 MtlScan scanMtl(const std::string &text, const std::string &path) {
-    std::vector<SourceLine> lines = splitLines(text, path);
     MtlScan scan;
+    std::vector<SourceLine> lines = splitLines(text, path, &scan.text);
     MtlBlock current;
     bool named = false;
     std::set<std::string> warned;
@@ -440,7 +460,6 @@ MtlScan scanMtl(const std::string &text, const std::string &path) {
         current.keys.insert(key == "Kt" ? "Tf" : key);
     }
     scan.blocks.push_back(current);
-    scan.text = joinLines(lines);
     return scan;
 }
 
