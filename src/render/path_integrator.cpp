@@ -59,7 +59,7 @@ PathIntegrator::~PathIntegrator() = default;
 
 Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const {
     const int maxBounces = scene.settings.maxBounces;
-    Rng &rng = context.rng;
+    Rng &rng = context.rng();
     Color result(0), throughput(1);
     Ray ray = cameraRay;
     bool lastWasDelta = true;

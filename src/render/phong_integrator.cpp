@@ -93,8 +93,8 @@ Color PhongIntegrator::lightContribution(const Scene &scene, const Shading &s, c
     areaLightGrid(area.samples, &columns, &rows);
     Color areaSum(0);
     for (int i = 0; i < area.samples; ++i) {
-        Float u = (Float(i % columns) + context.rng.uniform()) / Float(columns);
-        Float v = (Float(i / columns) + context.rng.uniform()) / Float(rows);
+        Float u = (Float(i % columns) + context.rng().uniform()) / Float(columns);
+        Float v = (Float(i / columns) + context.rng().uniform()) / Float(rows);
         areaSum += shade(area.pointAt(u, v), area.intensity);
     }
     return areaSum / Float(area.samples);

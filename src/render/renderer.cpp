@@ -58,15 +58,14 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
             for (int y = tile.y0; y < tile.y1; y += 2) {
                 for (int x = tile.x0; x < tile.x1; x += 4) {
                     uint32_t active = 0;
-                    uint64_t pixelHash[kRayBatch], seedOfPixel[kRayBatch];
+                    uint64_t pixelHash[kRayBatch], pixelIndex[kRayBatch];
                     Color sum[kRayBatch];
                     for (int k = 0; k < kRayBatch; ++k) {
                         int px = x + k % 4, py = y + k / 4;
                         if (px >= tile.x1 || py >= tile.y1) continue;
                         active |= 1u << k;
-                        uint64_t pixelIndex = uint64_t(py) * uint64_t(width) + uint64_t(px);
-                        pixelHash[k] = hashPixels ? mix64(options.seed ^ mix64(pixelIndex + 1)) : 0;
-                        seedOfPixel[k] = pixelSeed(options.seed, pixelIndex);
+                        pixelIndex[k] = uint64_t(py) * uint64_t(width) + uint64_t(px);
+                        pixelHash[k] = hashPixels ? mix64(options.seed ^ mix64(pixelIndex[k] + 1)) : 0;
                         sum[k] = Color(0);
                     }
                     for (int s = 0; s < spp; ++s) {
@@ -76,11 +75,12 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
                         for (uint32_t m = active; m; m &= m - 1) {
                             int k = countTrailingZeros(m);
                             SampleContext &context = contexts[k];
-                            context.rng = sampleRng(seedOfPixel[k], uint64_t(s));
-                            Vec2 offset = pattern.position(s, pixelHash[k], context.rng);
+                            context = SampleContext(options.seed, pixelIndex[k], uint64_t(s));
+                            Vec2 offset(Float(0.5), Float(0.5));  // one sample: the pixel centre
+                            if (spp > 1) offset = pattern.position(s, pixelHash[k], context.rng());
                             // A pinhole has no lens to sample (and its streams stay shorter).
                             Vec2 lens(Float(0.5), Float(0.5));
-                            if (thinLens) lens = Vec2(context.rng.uniform(), context.rng.uniform());
+                            if (thinLens) lens = Vec2(context.rng().uniform(), context.rng().uniform());
                             cameraRays[k] = camera.generateRay(Float(x + k % 4) + offset.x,
                                                                Float(y + k / 4) + offset.y, lens);
                         }

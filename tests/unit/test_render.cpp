@@ -170,7 +170,7 @@ public:
     Color radiance(const Scene &, const Ray &ray, SampleContext &context) const override {
         ++context.rays;
         bool left = ray.d.x < 0;
-        bool poison = left && (context.rng.next() & 1);
+        bool poison = left && (context.rng().next() & 1);
         return poison ? Color(std::nan(""), 0, 0) : Color(1, 1, 1);
     }
 };
@@ -220,7 +220,7 @@ TEST(RenderLoop, BatchedRaysMatchSingleRays) {
                 for (int k = 0; k < kRayBatch; ++k) {
                     rays[k] = camera.generateRay(Float(x + k % 4) + Float(0.5), Float(y + k / 4) + Float(0.5),
                                                  Vec2(Float(0.5), Float(0.5)));
-                    batch[k].rng = single[k].rng = Rng(uint64_t(x * 7919 + y), uint64_t(k));
+                    batch[k] = single[k] = SampleContext(Rng(uint64_t(x * 7919 + y), uint64_t(k)));
                 }
                 // Lanes 2 and 5 left out of every other block.
                 uint32_t active = (x / 12) % 2 ? 0xFFu : 0xDBu;

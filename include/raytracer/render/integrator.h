@@ -11,9 +11,28 @@ namespace rt {
 
 // Per-sample state an integrator may use: its random stream and the count
 // of rays cast, for the summary line.
-struct SampleContext {
-    Rng rng;
+class SampleContext {
+public:
+    SampleContext() = default;
+    // Stream `sample` of the pixel's seed pixelSeed(seed, pixelIndex),
+    // seeded on first use: Phong with point lights never draws from it.
+    SampleContext(uint64_t seed, uint64_t pixelIndex, uint64_t sample)
+        : seed_(seed), pixelIndex_(pixelIndex), sample_(sample) {}
+    explicit SampleContext(const Rng &rng) : rng_(rng), seeded_(true) {}
+
+    Rng &rng() {
+        if (!seeded_) {
+            rng_ = sampleRng(pixelSeed(seed_, pixelIndex_), sample_);
+            seeded_ = true;
+        }
+        return rng_;
+    }
     uint64_t rays = 0;
+
+private:
+    uint64_t seed_ = 0, pixelIndex_ = 0, sample_ = 0;
+    Rng rng_;
+    bool seeded_ = false;
 };
 
 class Integrator {
