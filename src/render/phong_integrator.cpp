@@ -1,4 +1,7 @@
 #include "raytracer/render/integrator.h"
+
+#include <new>
+
 #include "raytracer/render/optics.h"
 
 namespace rt {
@@ -121,13 +124,15 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
                                        kInfinity, kInfinity, kInfinity, kInfinity};
     Hit hits[kRayBatch];
     uint32_t hitMask = scene.intersectBatch(cameraRays, infinite, active, hits);
-    Shading shading[kRayBatch];
+    // Built only for the rays that hit (a whole array would be zeroed first).
+    alignas(Shading) unsigned char shadingStorage[sizeof(Shading) * kRayBatch];
+    Shading *shading = reinterpret_cast<Shading *>(shadingStorage);
     Color direct[kRayBatch];
     for (uint32_t m = active; m; m &= m - 1) {
         int i = countTrailingZeros(m);
         ++contexts[i].rays;
         if (hitMask >> i & 1) {
-            shading[i] = shadingAt(scene, cameraRays[i], hits[i]);
+            new (&shading[i]) Shading(shadingAt(scene, cameraRays[i], hits[i]));
             direct[i] = Color(0);
         } else {
             out[i] = scene.settings.background;

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # `make bench`: whole-render timings against the original implementation's
 # figures, then the ray-throughput benchmark. Wall time is the median of
-# five runs (start-up and file writing included), measured with
-# /usr/bin/time when present.
+# five runs (start-up and file writing included), measured with bash's
+# `time`.
 #   make bench                 everything
 #   make bench MESH=path.obj   only the ray benchmark on that mesh
 set -u
@@ -17,13 +17,13 @@ if [ -n "$mesh" ]; then
 fi
 
 median_wall() {  # command... -> median wall seconds of 5 runs
-    local times=()
+    # bash's own `time` (no extra processes inside the timed span), in ms.
+    local times=() TIMEFORMAT=%3R
     for _ in 1 2 3 4 5; do
-        local start end
-        start=$(date +%s.%N)
-        "$@" >/dev/null 2>&1 || { echo "failed: $*" >&2; return 1; }
-        end=$(date +%s.%N)
-        times+=("$(awk -v s="$start" -v e="$end" 'BEGIN { printf "%.4f", e - s }')")
+        local seconds
+        seconds=$( { time "$@" >/dev/null 2>&1 || echo failed; } 2>&1 )
+        case "$seconds" in *failed*) echo "failed: $*" >&2; return 1 ;; esac
+        times+=("$seconds")
     done
     printf '%s\n' "${times[@]}" | sort -n | sed -n 3p
 }

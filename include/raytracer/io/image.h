@@ -3,7 +3,10 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <new>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rt {
@@ -20,11 +23,33 @@ struct RgbImage {
     float at(int x, int y, int c) const { return pixels[(size_t(y) * size_t(width) + size_t(x)) * 3 + size_t(c)]; }
 };
 
+// An allocator whose resize() leaves new bytes uninitialised: the renderer
+// writes every pixel of its output anyway, and zeroing a few MB first costs
+// page faults on one thread (~2 ms for 1200x800).
+template <typename T>
+struct UninitializedAllocator : std::allocator<T> {
+    template <typename U>
+    struct rebind {
+        using other = UninitializedAllocator<U>;
+    };
+    UninitializedAllocator() = default;
+    template <typename U>
+    UninitializedAllocator(const UninitializedAllocator<U> &) {}
+    template <typename U>
+    void construct(U *p) noexcept {
+        ::new (static_cast<void *>(p)) U;
+    }
+    template <typename U, typename... Args>
+    void construct(U *p, Args &&...args) {
+        ::new (static_cast<void *>(p)) U(std::forward<Args>(args)...);
+    }
+};
+
 // 8-bit RGB, row 0 = top: what PPM and PNG files hold.
 struct Rgb8Image {
     int width = 0;
     int height = 0;
-    std::vector<uint8_t> pixels;  // 3 bytes per pixel
+    std::vector<uint8_t, UninitializedAllocator<uint8_t>> pixels;  // 3 bytes per pixel
 };
 
 enum class ImageFormat { PPM, PNG, PFM };
