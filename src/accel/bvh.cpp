@@ -12,8 +12,8 @@ namespace {
 // step outward, which also covers the rounding of v0 + e1 and v0 + e2.
 void toFloatBox(const Aabb &b, BuildPrimitive *p) {
     for (int a = 0; a < 3; ++a) {
-        p->lo[a] = std::nextafter(float(b.lo[a]), -HUGE_VALF);
-        p->hi[a] = std::nextafter(float(b.hi[a]), HUGE_VALF);
+        p->lo[a] = nextFloatDown(float(b.lo[a]));
+        p->hi[a] = nextFloatUp(float(b.hi[a]));
     }
 }
 

@@ -48,11 +48,24 @@ struct Box4 {
     float lower(int a) const { return l[a]; }
     float upper(int a) const { return h[a]; }
 #endif
+#ifdef __SSE2__
+    // 2 (dx dy + dy dz + dz dx) in registers: the sweeps of findSplit call
+    // this ~190 times per node.
+    float area() const {
+        __m128 d = _mm_sub_ps(hi, lo);
+        if (!(_mm_cvtss_f32(d) >= 0)) return 0;  // empty (lo = +inf, hi = -inf)
+        __m128 products = _mm_mul_ps(d, _mm_shuffle_ps(d, d, _MM_SHUFFLE(3, 0, 2, 1)));  // dx dy, dy dz, dz dx
+        __m128 sum = _mm_add_ss(_mm_add_ss(products, _mm_shuffle_ps(products, products, 1)),
+                                _mm_movehl_ps(products, products));
+        return 2 * _mm_cvtss_f32(sum);
+    }
+#else
     float area() const {
         float dx = upper(0) - lower(0), dy = upper(1) - lower(1), dz = upper(2) - lower(2);
         if (!(dx >= 0)) return 0;
         return 2 * (dx * dy + dy * dz + dz * dx);
     }
+#endif
 };
 
 #ifdef __SSE2__

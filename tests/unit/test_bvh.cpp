@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -335,6 +337,27 @@ TEST(BvhVsBruteForce, CoherentBatches) {
     scene.cylinders.push_back(c);
     scene.build();
     EXPECT_GT(compareWithBruteForce(scene, coherentRays(sceneBounds(scene), 4000, 8)), 8000);
+}
+
+TEST(BvhBuild, NextFloatMatchesNextafter) {
+    std::mt19937 rng(9);
+    std::vector<float> values = {0.0f, -0.0f, 1.0f, -1.0f, std::numeric_limits<float>::denorm_min(),
+                                 -std::numeric_limits<float>::denorm_min(), std::numeric_limits<float>::max(),
+                                 -std::numeric_limits<float>::max(), std::numeric_limits<float>::min(),
+                                 HUGE_VALF, -HUGE_VALF};
+    for (int i = 0; i < 10000; ++i) {
+        uint32_t bits = rng();
+        float v;
+        std::memcpy(&v, &bits, sizeof v);
+        if (std::isfinite(v)) values.push_back(v);
+    }
+    for (float v : values) {
+        float up = nextFloatUp(v), down = nextFloatDown(v);
+        float expectedUp = std::nextafter(v, HUGE_VALF), expectedDown = std::nextafter(v, -HUGE_VALF);
+        // Bit for bit (so +0 and -0 count as different).
+        ASSERT_EQ(std::memcmp(&up, &expectedUp, sizeof up), 0) << v;
+        ASSERT_EQ(std::memcmp(&down, &expectedDown, sizeof down), 0) << v;
+    }
 }
 
 TEST(BvhBatch, TransposeBits) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <new>
 #include <vector>
 
 #include "raytracer/accel/sah_builder.h"
@@ -94,8 +95,9 @@ private:
         BatchRays(const Ray *rays, const Float *tMax, uint32_t active) {
             for (uint32_t m = active; m; m &= m - 1) {
                 int r = countTrailingZeros(m);
-                nodeRays[r] = NodeRay(rays[r]);
-                packetRays[r] = PacketRay(rays[r]);
+                // In place: a NodeRay is 300 bytes, not worth a copy per ray.
+                ::new (&nodeRays[r]) NodeRay(rays[r]);
+                ::new (&packetRays[r]) PacketRay(rays[r]);
                 limit[r] = tMax[r] * kBoxWiden;
             }
         }

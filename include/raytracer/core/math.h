@@ -8,6 +8,7 @@
 #include <immintrin.h>
 #endif
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace rt {
@@ -21,6 +22,28 @@ using Float = float;
 constexpr Float kPi = Float(3.14159265358979323846);
 constexpr Float kInvPi = Float(0.31830988618379067154);
 constexpr Float kInfinity = std::numeric_limits<Float>::infinity();
+
+// The next float toward +inf / -inf: std::nextafter(v, +-inf) without the
+// library call (pbrt-v4's NextFloatUp/Down). Builds round millions of box
+// coordinates outward with them.
+inline float nextFloatUp(float v) {
+    if (std::isinf(v) && v > 0) return v;
+    if (v == 0.0f) v = 0.0f;  // -0 steps up like +0
+    uint32_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    bits = v >= 0 ? bits + 1 : bits - 1;
+    std::memcpy(&v, &bits, sizeof bits);
+    return v;
+}
+inline float nextFloatDown(float v) {
+    if (std::isinf(v) && v < 0) return v;
+    if (v == 0.0f) v = -0.0f;  // +0 steps down like -0
+    uint32_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    bits = v > 0 ? bits - 1 : bits + 1;
+    std::memcpy(&v, &bits, sizeof bits);
+    return v;
+}
 
 inline Float radians(Float degrees) { return degrees * (kPi / Float(180)); }
 inline Float clamp(Float v, Float lo, Float hi) { return std::min(std::max(v, lo), hi); }
