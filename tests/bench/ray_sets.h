@@ -14,7 +14,7 @@ namespace rt::bench {
 
 constexpr int kWidth = 1920;
 constexpr int kHeight = 1080;
-constexpr int kTimedRuns = 5;
+constexpr int kTimedRuns = 9;  // medians steadier than 5 on a shared VM
 
 struct BenchRay {
     Ray ray;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `make bench`: whole-render timings against the original implementation's
 # figures, then the ray-throughput benchmark. Wall time is the median of
-# five runs (start-up and file writing included), measured with bash's
+# nine runs (start-up and file writing included), measured with bash's
 # `time`.
 #   make bench                 everything
 #   make bench MESH=path.obj   only the ray benchmark on that mesh
@@ -16,16 +16,16 @@ if [ -n "$mesh" ]; then
     exec "$raybench" "$mesh"
 fi
 
-median_wall() {  # command... -> median wall seconds of 5 runs
+median_wall() {  # command... -> median wall seconds of 9 runs
     # bash's own `time` (no extra processes inside the timed span), in ms.
     local times=() TIMEFORMAT=%3R
-    for _ in 1 2 3 4 5; do
+    for _ in 1 2 3 4 5 6 7 8 9; do
         local seconds
         seconds=$( { time "$@" >/dev/null 2>&1 || echo failed; } 2>&1 )
         case "$seconds" in *failed*) echo "failed: $*" >&2; return 1 ;; esac
         times+=("$seconds")
     done
-    printf '%s\n' "${times[@]}" | sort -n | sed -n 3p
+    printf '%s\n' "${times[@]}" | sort -n | sed -n 5p
 }
 
 shared="$root/../shared/scenes/coursework"
