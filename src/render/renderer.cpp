@@ -1,10 +1,10 @@
 #include "raytracer/render/renderer.h"
 
-#include "raytracer/render/tonemap.h"
-
 #include <chrono>
 #include <thread>
 #include <vector>
+
+#include "raytracer/render/tonemap.h"
 
 namespace rt {
 
@@ -22,17 +22,94 @@ std::vector<Tile> makeTiles(int width, int height, int size) {
     return tiles;
 }
 
+// Rays cast and NaN/Inf samples dropped, per worker.
+struct TileCounts {
+    uint64_t rays = 0, bad = 0;
+};
+
+// Renders tiles in 4x2 pixel blocks: the camera rays of a block (and their
+// shadow rays) stay coherent enough to be traced together. Lane k of a
+// block at (x, y) is pixel (x + k % 4, y + k / 4).
+class TileRenderer {
+public:
+    TileRenderer(const Scene &scene, const Integrator &integrator, const RenderOptions &options)
+        : scene_(scene),
+          integrator_(integrator),
+          camera_(scene.camera),
+          seed_(options.seed),
+          spp_(std::max(options.samplesPerPixel, 1)),
+          pattern_(spp_),
+          thinLens_(camera_.isThinLens()),
+          hashPixels_(pattern_.usesPixelHash()) {}
+
+    // Mean radiance of each pixel of the tile into rgb (3 floats a pixel,
+    // rows of the tile's width).
+    void render(const Tile &tile, float *rgb, TileCounts *counts) const {
+        for (int y = tile.y0; y < tile.y1; y += 2)
+            for (int x = tile.x0; x < tile.x1; x += 4) renderBlock(tile, x, y, rgb, counts);
+    }
+
+private:
+    void renderBlock(const Tile &tile, int x, int y, float *rgb, TileCounts *counts) const {
+        uint32_t active = 0;
+        uint64_t pixelHash[kRayBatch], pixelIndex[kRayBatch];
+        Color sum[kRayBatch];
+        for (int k = 0; k < kRayBatch; ++k) {
+            int px = x + k % 4, py = y + k / 4;
+            if (px >= tile.x1 || py >= tile.y1) continue;
+            active |= 1u << k;
+            pixelIndex[k] = uint64_t(py) * uint64_t(camera_.width()) + uint64_t(px);
+            pixelHash[k] = hashPixels_ ? mix64(seed_ ^ mix64(pixelIndex[k] + 1)) : 0;
+            sum[k] = Color(0);
+        }
+        for (int s = 0; s < spp_; ++s) {
+            SampleContext contexts[kRayBatch];
+            Ray cameraRays[kRayBatch];
+            Color values[kRayBatch];
+            for (uint32_t m = active; m; m &= m - 1) {
+                int k = countTrailingZeros(m);
+                SampleContext &context = contexts[k];
+                context = SampleContext(seed_, pixelIndex[k], uint64_t(s));
+                Vec2 offset(Float(0.5), Float(0.5));  // one sample: the pixel centre
+                if (spp_ > 1) offset = pattern_.position(s, pixelHash[k], context.rng());
+                // A pinhole has no lens to sample (and its streams stay shorter).
+                Vec2 lens(Float(0.5), Float(0.5));
+                if (thinLens_) lens = Vec2(context.rng().uniform(), context.rng().uniform());
+                cameraRays[k] = camera_.generateRay(Float(x + k % 4) + offset.x, Float(y + k / 4) + offset.y, lens);
+            }
+            integrator_.radianceBatch(scene_, cameraRays, active, contexts, values);
+            for (uint32_t m = active; m; m &= m - 1) {
+                int k = countTrailingZeros(m);
+                counts->rays += contexts[k].rays;
+                if (isFinite(values[k])) sum[k] += values[k];
+                else ++counts->bad;
+            }
+        }
+        const size_t tileWidth = size_t(tile.x1 - tile.x0);
+        for (uint32_t m = active; m; m &= m - 1) {
+            int k = countTrailingZeros(m);
+            Color mean = sum[k] / Float(spp_);
+            float *out = &rgb[(size_t(y + k / 4 - tile.y0) * tileWidth + size_t(x + k % 4 - tile.x0)) * 3];
+            for (int c = 0; c < 3; ++c) out[c] = float(mean[c]);
+        }
+    }
+
+    const Scene &scene_;
+    const Integrator &integrator_;
+    const Camera &camera_;
+    uint64_t seed_;
+    int spp_;
+    PixelSamplePattern pattern_;
+    bool thinLens_, hashPixels_;
+};
+
 }  // namespace
 
 void renderTiles(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
                  const TileSink &sink, RenderStatistics *statistics) {
-    const Camera &camera = scene.camera;
-    const int width = camera.width(), height = camera.height();
-    const int spp = std::max(options.samplesPerPixel, 1);
-    const PixelSamplePattern pattern(spp);
-    const bool thinLens = camera.isThinLens();
-    const bool hashPixels = pattern.usesPixelHash();
-    std::vector<Tile> tiles = makeTiles(width, height, std::max(options.tileSize, 1));
+    const int tileSize = std::max(options.tileSize, 1);
+    std::vector<Tile> tiles = makeTiles(scene.camera.width(), scene.camera.height(), tileSize);
+    const TileRenderer renderer(scene, integrator, options);
 
     int threadCount = options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency());
     threadCount = std::max(1, std::min(threadCount, int(tiles.size())));
@@ -43,68 +120,19 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
     std::atomic<uint64_t> totalBad{0};
     auto start = std::chrono::steady_clock::now();
 
-    const size_t tileSize = size_t(std::max(options.tileSize, 1));
     auto worker = [&]() {
-        uint64_t rays = 0, bad = 0;
-        std::vector<float> tileRgb(tileSize * tileSize * 3);
+        std::vector<float> tileRgb(size_t(tileSize) * size_t(tileSize) * 3);
+        uint64_t bad = 0;
         for (;;) {
             size_t t = nextTile.fetch_add(1, std::memory_order_relaxed);
             if (t >= tiles.size()) break;
             const Tile &tile = tiles[t];
-            const int tileWidth = tile.x1 - tile.x0;
-            // 4x2 pixel blocks: their camera rays (and their shadow rays) stay
-            // coherent enough to be traced together. Lane k is pixel
-            // (x + k % 4, y + k / 4).
-            for (int y = tile.y0; y < tile.y1; y += 2) {
-                for (int x = tile.x0; x < tile.x1; x += 4) {
-                    uint32_t active = 0;
-                    uint64_t pixelHash[kRayBatch], pixelIndex[kRayBatch];
-                    Color sum[kRayBatch];
-                    for (int k = 0; k < kRayBatch; ++k) {
-                        int px = x + k % 4, py = y + k / 4;
-                        if (px >= tile.x1 || py >= tile.y1) continue;
-                        active |= 1u << k;
-                        pixelIndex[k] = uint64_t(py) * uint64_t(width) + uint64_t(px);
-                        pixelHash[k] = hashPixels ? mix64(options.seed ^ mix64(pixelIndex[k] + 1)) : 0;
-                        sum[k] = Color(0);
-                    }
-                    for (int s = 0; s < spp; ++s) {
-                        SampleContext contexts[kRayBatch];
-                        Ray cameraRays[kRayBatch];
-                        Color values[kRayBatch];
-                        for (uint32_t m = active; m; m &= m - 1) {
-                            int k = countTrailingZeros(m);
-                            SampleContext &context = contexts[k];
-                            context = SampleContext(options.seed, pixelIndex[k], uint64_t(s));
-                            Vec2 offset(Float(0.5), Float(0.5));  // one sample: the pixel centre
-                            if (spp > 1) offset = pattern.position(s, pixelHash[k], context.rng());
-                            // A pinhole has no lens to sample (and its streams stay shorter).
-                            Vec2 lens(Float(0.5), Float(0.5));
-                            if (thinLens) lens = Vec2(context.rng().uniform(), context.rng().uniform());
-                            cameraRays[k] = camera.generateRay(Float(x + k % 4) + offset.x,
-                                                               Float(y + k / 4) + offset.y, lens);
-                        }
-                        integrator.radianceBatch(scene, cameraRays, active, contexts, values);
-                        for (uint32_t m = active; m; m &= m - 1) {
-                            int k = countTrailingZeros(m);
-                            rays += contexts[k].rays;
-                            if (isFinite(values[k])) sum[k] += values[k];
-                            else ++bad;
-                        }
-                    }
-                    for (uint32_t m = active; m; m &= m - 1) {
-                        int k = countTrailingZeros(m);
-                        Color mean = sum[k] / Float(spp);
-                        float *out = &tileRgb[(size_t(y + k / 4 - tile.y0) * size_t(tileWidth) +
-                                               size_t(x + k % 4 - tile.x0)) * 3];
-                        for (int c = 0; c < 3; ++c) out[c] = float(mean[c]);
-                    }
-                }
-            }
+            TileCounts counts;
+            renderer.render(tile, tileRgb.data(), &counts);
             sink(tile.x0, tile.y0, tile.x1, tile.y1, tileRgb.data());
             tilesDone.fetch_add(1, std::memory_order_release);
-            totalRays.fetch_add(rays, std::memory_order_relaxed);
-            rays = 0;
+            totalRays.fetch_add(counts.rays, std::memory_order_relaxed);
+            bad += counts.bad;
         }
         totalBad.fetch_add(bad, std::memory_order_relaxed);
     };
