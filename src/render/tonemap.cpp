@@ -1,5 +1,9 @@
 #include "raytracer/render/tonemap.h"
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 namespace rt {
 
 Float toneMap(Float v, ToneMapping curve) {
@@ -42,7 +46,21 @@ void DisplayMapping::apply(const float *radiance, size_t count, uint8_t *out) co
     if (plain_) {
         // Linear, gamma 1 (the coursework default): exposure and clamp only.
         const Float exposure = toneMapped_ ? settings_.exposure : 1;
-        for (size_t i = 0; i < count; ++i) out[i] = quantize(exposure * radiance[i]);
+        size_t i = 0;
+#if defined(__SSE2__) && !defined(RAYTRACER_DOUBLE)
+        // quantize() four values at a time, bit for bit: max(v, 0) is 0 for
+        // NaN as v > 0 ? ... : 0 is, and the truncating conversion is int().
+        const __m128 scale = _mm_set1_ps(exposure), zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+        const __m128 levels = _mm_set1_ps(255.999f);
+        for (; i + 4 <= count; i += 4) {
+            __m128 v = _mm_mul_ps(scale, _mm_loadu_ps(radiance + i));
+            v = _mm_min_ps(_mm_max_ps(v, zero), one);
+            alignas(16) int32_t q[4];
+            _mm_store_si128(reinterpret_cast<__m128i *>(q), _mm_cvttps_epi32(_mm_mul_ps(levels, v)));
+            for (int k = 0; k < 4; ++k) out[i + size_t(k)] = uint8_t(q[k]);
+        }
+#endif
+        for (; i < count; ++i) out[i] = quantize(exposure * radiance[i]);
         return;
     }
     for (size_t i = 0; i < count; ++i)

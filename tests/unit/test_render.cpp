@@ -163,6 +163,23 @@ TEST(ToneMapping, CurvesMatchTheirFormulas) {
     EXPECT_EQ(quantize(-1.0f), 0);
 }
 
+// The film's bytes, four at a time or one by one, are quantize()'s: the
+// ends of [0, 1], NaN, infinities, both zeros and values a hair off a level.
+TEST(ToneMapping, DisplayBytesMatchQuantize) {
+    const float nan = std::nanf(""), inf = HUGE_VALF;
+    std::vector<float> values = {nan, -1.0f, -0.0f, 0.0f, 1e-30f, 0.5f, 1.0f, 2.0f, inf, -inf,
+                                 1.0f / 255.999f, std::nextafter(1.0f / 255.999f, 0.0f), 0.999999f};
+    for (int i = 0; i < 200; ++i) values.push_back(float(i) / 199.0f * 1.2f - 0.1f);
+    for (float exposure : {1.0f, 0.7f, 3.0f}) {
+        RenderSettings settings;
+        settings.exposure = exposure;
+        std::vector<uint8_t> bytes(values.size());
+        DisplayMapping(settings, true).apply(values.data(), values.size(), bytes.data());
+        for (size_t i = 0; i < values.size(); ++i)
+            ASSERT_EQ(int(bytes[i]), int(quantize(exposure * values[i]))) << "value " << values[i] << " x " << exposure;
+    }
+}
+
 // An integrator that returns NaN for every other sample of the left half of
 // the image: those samples are dropped, counted, and add nothing.
 class PoisonedIntegrator final : public Integrator {
