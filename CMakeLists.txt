@@ -59,7 +59,9 @@ set(RT_IO_SOURCES
   src/io/image.cpp
   src/io/image_compare.cpp
   src/io/obj_loader.cpp
+  src/io/obj_text.cpp
   src/io/obj_validation.cpp
+  src/io/mtl_validation.cpp
 )
 set(RT_RENDER_SOURCES
   src/render/sampler.cpp

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <filesystem>
+#include <initializer_list>
 #include <map>
 #include <set>
 #include <string>
@@ -30,6 +31,37 @@ std::string readTextFile(const std::string &path, const std::string &context, co
 
 // `name` as written in an OBJ or MTL, resolved against that file's folder.
 std::string resolveAgainst(const std::filesystem::path &folder, const std::string &name);
+
+// --- text shared by both checks (src/io/obj_text.cpp) ---
+
+struct SourceLine {
+    int number;             // 1-based
+    std::string_view text;  // without line ending and comment, in the cleaned text
+};
+
+// Splits exactly like tinyobjloader's safeGetline ("\n", "\r\n" or a lone
+// "\r" end a line), cutting comments; `*cleaned` receives the text
+// tinyobjloader should parse, and the lines' views point into it.
+std::vector<SourceLine> splitLines(const std::string &text, const std::string &path, std::string *cleaned);
+
+// Blank-separated tokens (tinyobjloader separates by blanks and tabs only);
+// the first form reuses the capacity of `tokens` from line to line.
+void tokensOf(std::string_view line, std::vector<std::string_view> &tokens);
+std::vector<std::string_view> tokensOf(std::string_view line);
+std::string_view firstToken(std::string_view line);
+
+inline bool isDigit(char c) { return c >= '0' && c <= '9'; }
+
+// Checks that tokens[first..] are numbers tinyobjloader reads as written
+// and that their count is one of `counts` (else fail()s naming the line);
+// stores them in values[] when given (room for tokens.size() - first).
+void checkNumbers(const std::vector<std::string_view> &tokens, size_t first, std::initializer_list<size_t> counts,
+                  const std::string &path, int line, double *values = nullptr);
+// The same, returning the values.
+std::vector<double> numbersOf(const std::vector<std::string_view> &tokens, size_t first,
+                              std::initializer_list<size_t> counts, const std::string &path, int line);
+
+// --- the two checks ---
 
 struct ObjScan {
     std::string text;                      // what tinyobjloader parses: comments removed
