@@ -360,6 +360,69 @@ TEST(BvhBuild, NextFloatMatchesNextafter) {
     }
 }
 
+// Rays aimed exactly at the shared vertices and edges of a heightfield hit
+// two to six triangles at the same t. Hits are ordered by (t, id), so a ray
+// traced in a batch must get bit for bit what it gets alone, although its
+// leaves are visited in another order there. (Brute force is no referee
+// here: on an exact edge the scalar and the four-wide test may round the
+// inside test differently.)
+TEST(BvhVsBruteForce, TiesAtSharedEdgesAreBrokenByPrimitiveId) {
+    Scene scene = sceneWithMaterial();
+    const int n = 40;
+    auto height = [](int i, int j) { return Float(0.15) * std::sin(Float(i) * Float(0.7)) * std::cos(Float(j) * Float(0.5)); };
+    auto vertex = [&](int i, int j) { return Vec3(Float(i), height(i, j), Float(j)); };
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            Vec3 a = vertex(i, j), b = vertex(i + 1, j), c = vertex(i + 1, j + 1), d = vertex(i, j + 1);
+            addTriangle(&scene, TriangleGeometry::fromVertices(a, b, c));
+            addTriangle(&scene, TriangleGeometry::fromVertices(a, c, d));
+        }
+    scene.build();
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<double> unit(0, 1);
+    int ties = 0, compared = 0;
+    for (int batchIndex = 0; batchIndex < 4000; ++batchIndex) {
+        Vec3 eye(Float(unit(rng) * n), Float(5 + 10 * unit(rng)), Float(unit(rng) * n));
+        Ray rays[kRayBatch];
+        Float tMax[kRayBatch];
+        Hit batchHits[kRayBatch];
+        for (int k = 0; k < kRayBatch; ++k) {
+            int i = 1 + int(unit(rng) * (n - 2)), j = 1 + int(unit(rng) * (n - 2));
+            // A vertex, or the midpoint of an edge or of a quad's diagonal.
+            Vec3 target = vertex(i, j);
+            int kind = int(unit(rng) * 4);
+            if (kind == 1) target = (vertex(i, j) + vertex(i + 1, j)) * Float(0.5);
+            if (kind == 2) target = (vertex(i, j) + vertex(i, j + 1)) * Float(0.5);
+            if (kind == 3) target = (vertex(i, j) + vertex(i + 1, j + 1)) * Float(0.5);
+            rays[k] = Ray{eye, normalize(target - eye)};
+            tMax[k] = kInfinity;
+        }
+        uint32_t hitMask = scene.intersectBatch(rays, tMax, 0xFFu, batchHits);
+        for (int k = 0; k < kRayBatch; ++k) {
+            Hit single;
+            bool a = scene.intersect(rays[k], kInfinity, &single);
+            ASSERT_EQ(bool(hitMask >> k & 1), a);
+            if (!a) continue;
+            ++compared;
+            ASSERT_EQ(batchHits[k].primitive, single.primitive) << "t " << batchHits[k].t << " vs " << single.t;
+            ASSERT_EQ(std::memcmp(&batchHits[k].t, &single.t, sizeof(Float)), 0);
+            ASSERT_EQ(std::memcmp(&batchHits[k].b1, &single.b1, sizeof(Float)), 0);
+            ASSERT_EQ(std::memcmp(&batchHits[k].b2, &single.b2, sizeof(Float)), 0);
+            // How many other triangles the ray meets at this very t.
+            for (size_t p = 0; p < scene.triangles.size(); ++p) {
+                Float t, b1, b2;
+                if (uint32_t(p) != primitiveIndex(single.primitive) &&
+                    scene.triangles[p].intersect(rays[k], kInfinity, &t, &b1, &b2) && t == single.t) {
+                    ++ties;
+                    break;
+                }
+            }
+        }
+    }
+    EXPECT_GT(compared, 20000);  // some slip between triangles at a vertex (Moller-Trumbore is not watertight)
+    EXPECT_GT(ties, 1000) << "the rays should meet shared edges at exactly equal t";
+}
+
 TEST(BvhBatch, TransposeBits) {
     std::mt19937_64 rng(3);
     for (int trial = 0; trial < 200; ++trial) {

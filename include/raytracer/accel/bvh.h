@@ -7,6 +7,8 @@
 // function: no virtual call anywhere.
 #pragma once
 
+#include <cassert>
+#include <cmath>
 #include <cstdint>
 #include <new>
 #include <vector>
@@ -57,7 +59,9 @@ public:
                otherIds_.size() * sizeof(uint32_t);
     }
 
-    // Closest hit with 0 < t < tMax; fills t, b1, b2 and primitive.
+    // Closest hit with 0 < t < tMax; fills t, b1, b2 and primitive. Of
+    // primitives hit at exactly the same t (a shared edge or vertex) the one
+    // with the smallest id wins, whatever order the leaves are visited in.
     // `other(id, ray, tMax, &hit)` intersects a non-triangle primitive: it
     // returns whether it found a hit with t < tMax and writes hit.t (and b1,
     // b2 as the primitive defines them).
@@ -74,10 +78,9 @@ public:
     // (the camera rays of neighbouring pixels, their shadow rays to one
     // light) share every node visit, and the box tests of different rays,
     // being independent, overlap in the CPU instead of each waiting on its
-    // own chain. Ray i takes part when bit i of `active` is set. Each ray
-    // gets the answer intersect() / occluded() would give it (the same
-    // primitive, t and barycentrics; between primitives hit at exactly the
-    // same t either may be reported).
+    // own chain. Ray i takes part when bit i of `active` (< 2^kRayBatch) is
+    // set. Each ray gets exactly the answer intersect() / occluded() gives
+    // it: the same primitive, t and barycentrics.
     // Closest hits: returns the mask of rays that hit, with hits[i] filled.
     template <typename OtherFn>
     uint32_t intersectBatch(const Ray *rays, const Float *tMax, uint32_t active, Hit *hits, OtherFn &&other) const;
@@ -93,9 +96,11 @@ private:
         PacketRay packetRays[kRayBatch];
         Float limit[kRayBatch];  // the box-test limit, tMax widened
         BatchRays(const Ray *rays, const Float *tMax, uint32_t active) {
+            assert(active >> kRayBatch == 0);
             for (uint32_t m = active; m; m &= m - 1) {
                 int r = countTrailingZeros(m);
-                // In place: a NodeRay is 300 bytes, not worth a copy per ray.
+                // In place: a NodeRay is 320 bytes (callgrind: fewer
+                // instructions than assigning a temporary).
                 ::new (&nodeRays[r]) NodeRay(rays[r]);
                 ::new (&packetRays[r]) PacketRay(rays[r]);
                 limit[r] = tMax[r] * kBoxWiden;
@@ -129,6 +134,13 @@ private:
         (void)ref;
 #endif
     }
+
+    // One leaf's primitives against one ray, for a hit that takes over from
+    // *closest (and *hit, when `holding` one; see takesOver). Returns whether
+    // it found one, with *closest and *hit updated.
+    template <typename OtherFn>
+    bool closerHitInLeaf(NodeRef ref, const Ray &ray, const PacketRay &packetRay, Float *closest, Hit *hit,
+                         bool holding, OtherFn &other) const;
 
     // The batch walk: `leaf(ref, r)` handles a leaf for ray r, and returns
     // true when that ray is done (a shadow ray found a blocker); the walk
@@ -221,25 +233,37 @@ void Bvh::traverse(const Ray &ray, Float tMax, LeafFn &&leaf) const {
 }
 
 template <typename OtherFn>
+bool Bvh::closerHitInLeaf(NodeRef ref, const Ray &ray, const PacketRay &packetRay, Float *closest, Hit *hit,
+                          bool holding, OtherFn &other) const {
+    uint32_t begin = leafBegin(ref), end = begin + leafCount(ref);
+    bool found = false;
+    if (!isOtherLeaf(ref)) {
+        for (uint32_t i = begin; i < end; ++i)
+            found |= intersectPacket(packets_[i], packetRay, *closest, hit, holding || found, AcceptAll());
+        return found;
+    }
+    for (uint32_t i = begin; i < end; ++i) {
+        uint32_t id = otherIds_[i];
+        bool held = holding || found;
+        // One step past the limit once a hit is held, so a tie is seen at all.
+        Float reach = held ? std::nextafter(*closest, kInfinity) : *closest;
+        Hit candidate;
+        if (other(id, ray, reach, &candidate) && takesOver(candidate.t, id, *closest, held, hit->primitive)) {
+            candidate.primitive = id;
+            *hit = candidate;
+            *closest = candidate.t;
+            found = true;
+        }
+    }
+    return found;
+}
+
+template <typename OtherFn>
 bool Bvh::intersect(const Ray &ray, Float tMax, Hit *hit, OtherFn &&other) const {
     const PacketRay packetRay(ray);
     bool found = false;
     traverse<true>(ray, tMax, [&](NodeRef ref, Float *limit) {
-        uint32_t begin = leafBegin(ref), end = begin + leafCount(ref);
-        if (isOtherLeaf(ref)) {
-            for (uint32_t i = begin; i < end; ++i) {
-                Hit candidate;
-                if (other(otherIds_[i], ray, *limit, &candidate)) {
-                    candidate.primitive = otherIds_[i];
-                    *hit = candidate;
-                    *limit = candidate.t;
-                    found = true;
-                }
-            }
-        } else {
-            for (uint32_t i = begin; i < end; ++i)
-                found |= intersectPacket(packets_[i], packetRay, *limit, hit, AcceptAll());
-        }
+        found |= closerHitInLeaf(ref, ray, packetRay, limit, hit, found, other);
         return false;
     });
     return found;
@@ -337,23 +361,7 @@ uint32_t Bvh::intersectBatch(const Ray *rays, const Float *tMax, uint32_t active
     }
     uint32_t found = 0;
     traverseBatch(batch.nodeRays, batch.limit, active, [&](NodeRef ref, int r) {
-        uint32_t begin = leafBegin(ref), end = begin + leafCount(ref);
-        bool hit = false;
-        if (isOtherLeaf(ref)) {
-            for (uint32_t i = begin; i < end; ++i) {
-                Hit candidate;
-                if (other(otherIds_[i], rays[r], closest[r], &candidate)) {
-                    candidate.primitive = otherIds_[i];
-                    hits[r] = candidate;
-                    closest[r] = candidate.t;
-                    hit = true;
-                }
-            }
-        } else {
-            for (uint32_t i = begin; i < end; ++i)
-                hit |= intersectPacket(packets_[i], batch.packetRays[r], closest[r], &hits[r], AcceptAll());
-        }
-        if (hit) {
+        if (closerHitInLeaf(ref, rays[r], batch.packetRays[r], &closest[r], &hits[r], (found >> r) & 1u, other)) {
             found |= 1u << r;
             batch.limit[r] = closest[r] * kBoxWiden;
         }

@@ -4,7 +4,9 @@
 // TriangleGeometry, so b1 and b2 are the barycentrics of the original v1, v2.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "raytracer/accel/simd.h"
 #include "raytracer/core/ray.h"
@@ -67,6 +69,10 @@ struct Candidates {
     int mask;
 };
 
+// t = scaledT * (1 / absDet) carries two roundings and tMax * absDet one;
+// 16 float epsilons cover them with room to spare (for normal numbers).
+constexpr float kScaledWiden = 1 + 16 * std::numeric_limits<float>::epsilon();
+
 inline Candidates mollerTrumbore(const TrianglePacket &p, const PacketRay &r) {
     const __m128 e1x = _mm_load_ps(p.e1[0]), e1y = _mm_load_ps(p.e1[1]), e1z = _mm_load_ps(p.e1[2]);
     const __m128 e2x = _mm_load_ps(p.e2[0]), e2y = _mm_load_ps(p.e2[1]), e2z = _mm_load_ps(p.e2[2]);
@@ -105,29 +111,44 @@ inline Candidates mollerTrumbore(const TrianglePacket &p, const PacketRay &r) {
 }  // namespace packet_detail
 #endif
 
-// Closest hit among the packet's lanes with 0 < t < tMax. On a hit, shrinks
-// tMax and writes t, b1, b2 and the lane's id into *hit. `accept(id)` can
-// veto a lane (it is called only for lanes that are hit).
+// Whether a hit at (t, id) is taken over the current limit tMax: nearer,
+// or, once a hit is held (then tMax is its t), as near with a smaller
+// primitive id. Ordering hits by (t, id) makes the closest hit independent
+// of the order leaves are visited in, so a ray traced alone and in a batch
+// gets the same primitive even where triangles share an edge.
+inline bool takesOver(Float t, uint32_t id, Float tMax, bool holding, uint32_t heldId) {
+    return t < tMax || (holding && t == tMax && id < heldId);
+}
+
+// Closest hit among the packet's lanes with 0 < t < tMax (or t == tMax and a
+// smaller id than hit->primitive when `holding` a hit, see takesOver). On a
+// hit, shrinks tMax and writes t, b1, b2 and the lane's id into *hit.
+// `accept(id)` can veto a lane (it is called only for lanes that are hit).
 template <typename AcceptFn>
-inline bool intersectPacket(const TrianglePacket &p, const PacketRay &r, Float &tMax, Hit *hit,
+inline bool intersectPacket(const TrianglePacket &p, const PacketRay &r, Float &tMax, Hit *hit, bool holding,
                             AcceptFn &&accept) {
+    const uint32_t heldId = holding ? hit->primitive : 0;
 #ifdef RT_BVH_SSE
     packet_detail::Candidates c = packet_detail::mollerTrumbore(p, r);
     if (c.mask == 0) return false;
     // Most candidates lie beyond the closest hit so far: rule them out on the
-    // scaled t before paying for the division.
+    // scaled t before paying for the division. The product is widened by a
+    // few roundings so that no candidate whose divided t would pass is lost.
     const __m128 limit = _mm_set1_ps(tMax);
-    if ((c.mask & _mm_movemask_ps(_mm_cmplt_ps(c.scaledT, _mm_mul_ps(limit, c.absDet)))) == 0) return false;
+    const __m128 scaledLimit = _mm_mul_ps(_mm_mul_ps(limit, c.absDet), _mm_set1_ps(packet_detail::kScaledWiden));
+    if ((c.mask & _mm_movemask_ps(_mm_cmple_ps(c.scaledT, scaledLimit))) == 0) return false;
     __m128 invDet = _mm_div_ps(_mm_set1_ps(1.0f), c.absDet);
     __m128 t = _mm_mul_ps(c.scaledT, invDet);
-    int mask = c.mask & _mm_movemask_ps(_mm_cmplt_ps(t, limit));
+    int mask = c.mask & _mm_movemask_ps(_mm_cmple_ps(t, limit));
     if (mask == 0) return false;
     alignas(16) float ts[4];
     _mm_store_ps(ts, t);
     int best = -1;
     for (; mask; mask &= mask - 1) {
         int lane = countTrailingZeros(uint32_t(mask));
-        if ((best < 0 || ts[lane] < ts[best]) && accept(p.id[lane])) best = lane;
+        if (!takesOver(ts[lane], p.id[lane], tMax, holding, heldId)) continue;
+        bool better = best < 0 || ts[lane] < ts[best] || (ts[lane] == ts[best] && p.id[lane] < p.id[best]);
+        if (better && accept(p.id[lane])) best = lane;
     }
     if (best < 0) return false;
     alignas(16) float us[4], vs[4], inv[4];
@@ -142,9 +163,14 @@ inline bool intersectPacket(const TrianglePacket &p, const PacketRay &r, Float &
     return true;
 #else
     bool found = false;
+    // One step past tMax, so that a tie at tMax is seen at all.
+    const Float reach = holding ? std::nextafter(tMax, kInfinity) : tMax;
     for (int lane = 0; lane < kPacketWidth; ++lane) {
         Float t, b1, b2;
-        if (p.lane(lane).intersect(r.ray, tMax, &t, &b1, &b2) && accept(p.id[lane])) {
+        if (!p.lane(lane).intersect(r.ray, reach, &t, &b1, &b2)) continue;
+        bool takes = found ? (t < tMax || (t == tMax && p.id[lane] < hit->primitive))
+                           : takesOver(t, p.id[lane], tMax, holding, heldId);
+        if (takes && accept(p.id[lane])) {
             tMax = t;
             hit->t = t;
             hit->b1 = b1;
