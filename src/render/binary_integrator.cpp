@@ -8,14 +8,6 @@ Color BinaryIntegrator::radiance(const Scene &scene, const Ray &cameraRay, Sampl
     return scene.occluded(cameraRay, kInfinity) ? Color(1, 0, 0) : Color(0);
 }
 
-void Integrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
-                               Color *out) const {
-    for (uint32_t m = active; m; m &= m - 1) {
-        int i = countTrailingZeros(m);
-        out[i] = radiance(scene, cameraRays[i], contexts[i]);
-    }
-}
-
 void BinaryIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active,
                                      SampleContext *contexts, Color *out) const {
     static_assert(kRayBatch == 8, "one tMax per ray of a batch");
@@ -27,15 +19,6 @@ void BinaryIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, 
         ++contexts[i].rays;
         out[i] = (hit >> i & 1) ? Color(1, 0, 0) : Color(0);
     }
-}
-
-std::unique_ptr<Integrator> makeIntegrator(const Scene &scene) {
-    switch (scene.settings.mode) {
-    case RenderMode::Binary: return std::make_unique<BinaryIntegrator>();
-    case RenderMode::Phong: return std::make_unique<PhongIntegrator>();
-    case RenderMode::PathTracing: return std::make_unique<PathIntegrator>(scene);
-    }
-    return std::make_unique<PhongIntegrator>();
 }
 
 }  // namespace rt

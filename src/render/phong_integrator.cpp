@@ -41,12 +41,12 @@ inline Color blinnPhong(const Material &m, const Color &albedo, const Vec3 &n, c
     return intensity * (diffuse + m.specularColor * (m.ks * specular));
 }
 
-// The shadow ray that decides whether a light at `lightPosition` reaches
-// the shading point, and what it adds there if it does. False when it
-// would add nothing anyway (behind the surface, outside the highlight):
-// then no shadow ray is needed.
-bool shadowQuery(const PhongIntegrator::Shading &s, const Vec3 &lightPosition, const Color &intensity, Ray *shadow,
-                 Float *tMax, Color *unshadowed) {
+}  // namespace
+
+// No shadow ray where the light adds nothing anyway: behind the surface and
+// outside the highlight.
+bool PhongIntegrator::shadowQuery(const Shading &s, const Vec3 &lightPosition, const Color &intensity, Ray *shadow,
+                                  Float *tMax, Color *unshadowed) {
     const SurfaceInteraction &si = s.si;
     Vec3 toLight = lightPosition - si.p;
     Float distance2 = lengthSquared(toLight);
@@ -64,8 +64,6 @@ bool shadowQuery(const PhongIntegrator::Shading &s, const Vec3 &lightPosition, c
     *tMax = shadowDistance * (1 - Float(1e-4));
     return true;
 }
-
-}  // namespace
 
 PhongIntegrator::Shading PhongIntegrator::shadingAt(const Scene &scene, const Ray &ray, const Hit &hit) const {
     Shading s;
@@ -86,7 +84,10 @@ Color PhongIntegrator::lightContribution(const Scene &scene, const Shading &s, c
         Color unshadowed;
         if (!shadowQuery(s, lightPosition, intensity, &shadow, &tMax, &unshadowed)) return Color(0);
         ++context.rays;
-        return scene.transmittance(shadow, tMax) * unshadowed;
+        Color visible = scene.transmittance(shadow, tMax);
+        // Blocked adds nothing, even where the unshadowed term overflowed (0 * inf).
+        if (isBlack(visible)) return Color(0);
+        return visible * unshadowed;
     };
     if (const auto *point = std::get_if<PointLight>(&light)) return shade(point->position, point->intensity);
     const AreaLight &area = std::get<AreaLight>(light);
@@ -125,14 +126,14 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
     Hit hits[kRayBatch];
     uint32_t hitMask = scene.intersectBatch(cameraRays, infinite, active, hits);
     // Built only for the rays that hit (a whole array would be zeroed first).
-    alignas(Shading) unsigned char shadingStorage[sizeof(Shading) * kRayBatch];
-    Shading *shading = reinterpret_cast<Shading *>(shadingStorage);
+    alignas(Shading) unsigned char shadingStorage[kRayBatch][sizeof(Shading)];
+    Shading *shading[kRayBatch];
     Color direct[kRayBatch];
     for (uint32_t m = active; m; m &= m - 1) {
         int i = countTrailingZeros(m);
         ++contexts[i].rays;
         if (hitMask >> i & 1) {
-            new (&shading[i]) Shading(shadingAt(scene, cameraRays[i], hits[i]));
+            shading[i] = ::new (shadingStorage[i]) Shading(shadingAt(scene, cameraRays[i], hits[i]));
             direct[i] = Color(0);
         } else {
             out[i] = scene.settings.background;
@@ -144,7 +145,7 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
         if (!point) {
             for (uint32_t m = hitMask; m; m &= m - 1) {
                 int i = countTrailingZeros(m);
-                direct[i] += lightContribution(scene, shading[i], light, contexts[i]);
+                direct[i] += lightContribution(scene, *shading[i], light, contexts[i]);
             }
             continue;
         }
@@ -154,7 +155,7 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
         uint32_t queries = 0;
         for (uint32_t m = hitMask; m; m &= m - 1) {
             int i = countTrailingZeros(m);
-            if (shadowQuery(shading[i], point->position, point->intensity, &shadows[i], &tMax[i], &unshadowed[i])) {
+            if (shadowQuery(*shading[i], point->position, point->intensity, &shadows[i], &tMax[i], &unshadowed[i])) {
                 queries |= 1u << i;
                 ++contexts[i].rays;
             }
@@ -167,7 +168,7 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
     }
     for (uint32_t m = hitMask; m; m &= m - 1) {
         int i = countTrailingZeros(m);
-        out[i] = finish(scene, cameraRays[i], shading[i], direct[i], 0, contexts[i]);
+        out[i] = finish(scene, cameraRays[i], *shading[i], direct[i], 0, contexts[i]);
     }
 }
 

@@ -121,7 +121,9 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
     auto start = std::chrono::steady_clock::now();
 
     auto worker = [&]() {
-        std::vector<float> tileRgb(size_t(tileSize) * size_t(tileSize) * 3);
+        const Camera &camera = scene.camera;
+        size_t largestTile = size_t(std::min(tileSize, camera.width())) * size_t(std::min(tileSize, camera.height()));
+        std::vector<float> tileRgb(largestTile * 3);
         uint64_t bad = 0;
         for (;;) {
             size_t t = nextTile.fetch_add(1, std::memory_order_relaxed);

@@ -71,6 +71,7 @@ public:
     void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
                        Color *out) const override;
 
+private:
     // What shading a hit needs: the surface, its material, the viewer-facing
     // normal, the direction to the viewer and the colour C.
     struct Shading {
@@ -80,9 +81,13 @@ public:
         Color albedo;
     };
 
-private:
     Color trace(const Scene &scene, const Ray &ray, int depth, SampleContext &context) const;
     Shading shadingAt(const Scene &scene, const Ray &ray, const Hit &hit) const;
+    // The shadow ray that decides whether a light at `lightPosition` reaches
+    // the shading point, and what the light adds there if it does. False when
+    // it would add nothing anyway: then no shadow ray is needed.
+    static bool shadowQuery(const Shading &s, const Vec3 &lightPosition, const Color &intensity, Ray *shadow,
+                            Float *tMax, Color *unshadowed);
     // One light's Blinn-Phong contribution, its shadow rays traced here.
     Color lightContribution(const Scene &scene, const Shading &s, const Light &light, SampleContext &context) const;
     // The ambient and emitted part plus `direct`, then mirror reflection,
