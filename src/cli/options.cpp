@@ -19,7 +19,7 @@ const char *usageText() {
            "  --seed S       random seed; the image depends only on scene, samples and seed\n"
            "  --ascii        write PPM as ASCII P3 instead of binary P6\n"
            "  --quiet        no progress or summary on stderr\n"
-           "  --timings      also report the seconds spent loading, building the BVH, rendering and writing\n"
+           "  --timings      also report the milliseconds spent loading, building the BVH, rendering and writing\n"
            "  --help         this text\n"
            "  --version      the version\n";
 }

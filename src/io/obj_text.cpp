@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -80,9 +81,7 @@ std::vector<SourceLine> splitLines(const std::string &text, const std::string &p
     return lines;
 }
 
-// tinyobjloader separates fields by blanks and tabs only.
-// Splits on blanks into `tokens` (cleared first; its capacity is reused
-// from line to line).
+// `tokens` is cleared first; its capacity is reused from line to line.
 void tokensOf(std::string_view line, std::vector<std::string_view> &tokens) {
     tokens.clear();
     size_t i = 0;
@@ -111,6 +110,36 @@ std::string_view firstToken(std::string_view line) {
 
 namespace {
 
+// For a well-formed decimal that double cannot hold: whether it is too
+// small (rather than too big), from the power of ten of its first
+// significant digit.
+bool isTinyDecimal(std::string_view s) {
+    size_t i = (s[0] == '+' || s[0] == '-') ? 1 : 0;
+    long long power = 0;
+    bool significant = false;
+    long long integerDigits = 0;
+    for (; i < s.size() && isDigit(s[i]); ++i) {
+        if (s[i] != '0') significant = true;
+        if (significant) ++integerDigits;
+    }
+    if (significant) {
+        power = integerDigits - 1;
+    } else if (i < s.size() && s[i] == '.') {
+        for (++i; i < s.size() && s[i] == '0'; ++i) --power;
+        --power;  // the first non-zero digit after the zeros
+    }
+    while (i < s.size() && s[i] != 'e' && s[i] != 'E') ++i;
+    long long exponent = 0;
+    if (i < s.size()) {
+        ++i;
+        bool negative = i < s.size() && s[i] == '-';
+        if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+        for (; i < s.size(); ++i) exponent = std::min(exponent * 10 + (s[i] - '0'), 1000000000LL);  // saturates
+        if (negative) exponent = -exponent;
+    }
+    return power + exponent < 0;
+}
+
 // The decimal grammar tinyobjloader's tryParseDouble reads, and nothing
 // more: it would take "1abc" as 1 and "abc" as 0 without a word. Returns
 // why `s` is not a usable number, or "" with *value set. tinyobjloader
@@ -134,18 +163,16 @@ std::string parseNumber(std::string_view s, double *value) {
         wellFormed = exponentDigits > 0;
     }
     if (!wellFormed || i != s.size()) return "expected a number, got " + quote(s);
-    // from_chars is independent of the locale, unlike strtod; it takes no
-    // '+'. Beyond double range, long double tells "too big" from "too small".
+    // from_chars is independent of the locale, unlike strtod; it takes no '+'.
     const char *first = s.data() + (s[0] == '+' ? 1 : 0), *last = s.data() + s.size();
     double parsed = 0;
     std::errc ec = std::from_chars(first, last, parsed).ec;
     if (ec == std::errc::result_out_of_range) {
-        long double wide = 0;
-        ec = std::from_chars(first, last, wide).ec;
-        parsed = std::abs(wide) > (long double)std::numeric_limits<double>::max() ? HUGE_VAL : double(wide);
-    }
-    if (ec != std::errc() || std::abs(parsed) > double(std::numeric_limits<tinyobj::real_t>::max()))
+        if (!isTinyDecimal(s)) return "the number " + quote(s) + " is out of range";
+        parsed = 0;  // below double's range: far below float's too
+    } else if (ec != std::errc() || std::abs(parsed) > double(std::numeric_limits<tinyobj::real_t>::max())) {
         return "the number " + quote(s) + " is out of range";
+    }
     *value = parsed;
     return "";
 }
@@ -184,6 +211,5 @@ std::string resolveAgainst(const fs::path &folder, const std::string &name) {
     if (p.is_absolute() || folder.empty()) return p.lexically_normal().string();
     return (folder / p).lexically_normal().string();
 }
-
 
 }  // namespace rt::obj_detail

@@ -22,8 +22,9 @@ fi
 # inside rename()), which is not the renderer's. Files are removed between
 # runs, outside the timed span.
 median_wall() {  # scene spp
-    # bash's own `time` (no extra processes inside the timed span), in ms.
-    local times=() TIMEFORMAT=%3R
+    # bash's own `time` (no extra processes inside the timed span), in
+    # seconds with three decimals; LC_ALL=C keeps the decimal point a point.
+    local times=() TIMEFORMAT=%3R LC_ALL=C run
     for run in 1 2 3 4 5 6 7 8 9; do
         local seconds
         seconds=$( { time "$raytracer" "$1" "$2" "$out/run$run.ppm" --quiet >/dev/null 2>&1 || echo failed; } 2>&1 )

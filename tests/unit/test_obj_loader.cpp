@@ -172,6 +172,7 @@ TEST_F(ObjLoader, MalformedObjLinesNameFileAndLine) {
         {"v 1 2", "expected 3 or 4 or 6 numbers, got 2"},
         {"v 1e999 0 0", "the number '1e999' is out of range"},
         {"v 1e39 0 0", "out of range"},  // beyond float
+        {"v 0 0 12.5e99999", "the number '12.5e99999' is out of range"},  // beyond long double too
         {"vn 0 1", "expected 3 numbers"},
         {"vt u v", "expected a number"},
         {"usemtl", "expected one material name"},
@@ -191,13 +192,15 @@ TEST_F(ObjLoader, MalformedObjLinesNameFileAndLine) {
 TEST_F(ObjLoader, NumbersInEveryDecimalForm) {
     // With a UTF-8 byte order mark in front, as some Windows tools write.
     rt::ObjMesh mesh = rt::loadObj(write("num.obj",
-                                         "\xEF\xBB\xBFv .5 -.75 1.\nv +1.5e2 -3.0E-4 007.5\nv 1e-300 -0 1e-50\nf 1 2 3\n"));
-    ASSERT_EQ(mesh.positions.size(), 3u);
+                                         "\xEF\xBB\xBFv .5 -.75 1.\nv +1.5e2 -3.0E-4 007.5\nv 1e-300 -0 1e-50\n"
+                                         "v 1e-400 -2.5e-5000 0.00001e-99999\nf 1 2 3\n"));
+    ASSERT_EQ(mesh.positions.size(), 4u);
     expectVecNear(mesh.positions[0], Vec3(0.5f, -0.75f, 1));
     EXPECT_FLOAT_EQ(mesh.positions[1].x, 150);
     EXPECT_FLOAT_EQ(mesh.positions[1].y, -3e-4f);
     EXPECT_FLOAT_EQ(mesh.positions[1].z, 7.5f);
     expectVecNear(mesh.positions[2], Vec3(0), 0);  // below float range: 0
+    expectVecNear(mesh.positions[3], Vec3(0), 0);  // below even double's
 }
 
 TEST_F(ObjLoader, HarmlessStatementsAreAccepted) {
