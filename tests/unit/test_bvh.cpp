@@ -386,8 +386,12 @@ TEST(BvhVsBruteForce, TiesAtSharedEdgesAreBrokenByPrimitiveId) {
         Ray rays[kRayBatch];
         Float tMax[kRayBatch];
         Hit batchHits[kRayBatch];
+        // Odd batches aim at one 4x2 patch of vertices, so their rays share
+        // leaves (and take the eight-rays-at-once triangle test).
+        int i0 = 1 + int(unit(rng) * (n - 6)), j0 = 1 + int(unit(rng) * (n - 4));
         for (int k = 0; k < kRayBatch; ++k) {
             int i = 1 + int(unit(rng) * (n - 2)), j = 1 + int(unit(rng) * (n - 2));
+            if (batchIndex % 2) i = i0 + k % 4, j = j0 + k / 4;
             // A vertex, or the midpoint of an edge or of a quad's diagonal.
             Vec3 target = vertex(i, j);
             int kind = int(unit(rng) * 4);
