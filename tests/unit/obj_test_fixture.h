@@ -6,41 +6,28 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "raytracer/core/error.h"
 #include "raytracer/io/obj_loader.h"
+#include "temp_dir_test.h"
 
 namespace rt_test {
 
 inline std::vector<std::string> gWarnings;
 inline void captureWarning(const std::string &message) { gWarnings.push_back(message); }
 
-class ObjLoader : public ::testing::Test {
+class ObjLoader : public TempDirTest {
 protected:
     void SetUp() override {
-        const ::testing::TestInfo *info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir_ = std::filesystem::temp_directory_path() /
-               ("rt_obj_" + std::to_string(getpid()) + "_" + info->test_suite_name() + "_" + info->name());
-        std::filesystem::remove_all(dir_);
-        std::filesystem::create_directories(dir_);
+        TempDirTest::SetUp();
         gWarnings.clear();
         rt::setWarningSink(captureWarning);
     }
     void TearDown() override {
         rt::setWarningSink(nullptr);
-        std::filesystem::remove_all(dir_);
-    }
-    std::string write(const std::string &name, const std::string &text) {
-        std::filesystem::path path = dir_ / name;
-        std::filesystem::create_directories(path.parent_path());
-        std::ofstream(path, std::ios::binary) << text;
-        return path.string();
+        TempDirTest::TearDown();
     }
     // The InputError message of loading `path`, or "" when it loads.
     static std::string loadError(const std::string &path) {
@@ -51,7 +38,6 @@ protected:
         }
         return "";
     }
-    std::filesystem::path dir_;
 };
 
 inline rt::Vec3 geometricNormal(const rt::ObjMesh &mesh, const rt::ObjMesh::Triangle &t) {

@@ -9,22 +9,17 @@
 #include "raytracer/core/math.h"
 #include "raytracer/core/ray.h"
 #include "raytracer/scene/camera.h"
+#include "test_helpers.h"
 
 using rt::Float;
 using rt::Ray;
 using rt::Vec2;
 using rt::Vec3;
+using rt_test::expectVecNear;
+using rt_test::kPiD;
+using rt_test::kTol;
 
 namespace {
-
-constexpr double kTol = 1e-5;
-constexpr double kPiD = 3.14159265358979323846;
-
-void expectVecNear(const Vec3 &actual, const Vec3 &expected, double tol = kTol) {
-    EXPECT_NEAR(actual.x, expected.x, tol);
-    EXPECT_NEAR(actual.y, expected.y, tol);
-    EXPECT_NEAR(actual.z, expected.z, tol);
-}
 
 double angleBetween(const Vec3 &a, const Vec3 &b) {
     double c = double(rt::dot(a, b)) / (double(rt::length(a)) * double(rt::length(b)));

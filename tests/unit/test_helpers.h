@@ -17,6 +17,7 @@ using rt::Ray;
 using rt::Vec3;
 
 inline constexpr double kTol = 1e-5;
+inline constexpr double kPiD = 3.14159265358979323846;
 
 inline void expectVecNear(const Vec3 &actual, const Vec3 &expected, double tol = kTol) {
     EXPECT_NEAR(actual.x, expected.x, tol);

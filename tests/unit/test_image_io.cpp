@@ -2,47 +2,19 @@
 // error shared by a writer and the reader cannot hide itself in a round trip.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 
 #include <stb/stb_image_write.h>
 
 #include "raytracer/core/error.h"
 #include "raytracer/io/image.h"
-
-namespace fs = std::filesystem;
+#include "temp_dir_test.h"
 
 namespace {
 
-// A fresh directory per test, removed when the test ends.
-class ImageIoTest : public ::testing::Test {
+class ImageIoTest : public rt_test::TempDirTest {
 protected:
-    void SetUp() override {
-        dir_ = fs::temp_directory_path() /
-               ("rt_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-                std::to_string(getpid()));
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override {
-        std::error_code ignored;
-        fs::remove_all(dir_, ignored);
-    }
-    std::string path(const std::string &name) const { return (dir_ / name).string(); }
-    std::string writeBytes(const std::string &name, const std::string &bytes) const {
-        std::ofstream out(path(name), std::ios::binary);
-        out.write(bytes.data(), std::streamsize(bytes.size()));
-        return path(name);
-    }
-    static std::string readBytes(const std::string &file) {
-        std::ifstream in(file, std::ios::binary);
-        return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
     // The message of the InputError readImage throws, or "" if none.
     static std::string readError(const std::string &file) {
         try {
@@ -52,8 +24,6 @@ protected:
         }
         return "";
     }
-
-    fs::path dir_;
 };
 
 // 3x2 pixels, row 0 = top: every byte distinct, so a swapped row, column or
@@ -144,8 +114,8 @@ TEST_F(ImageIoTest, WritesPfmLittleEndianBottomRowFirst) {
 }
 
 TEST_F(ImageIoTest, ReadsLittleEndianPfmTopRowFirst) {
-    std::string file = writeBytes("le.pfm", "PF\n1 2\n-1.0\n" + le(kFour) + le(kFive) + le(kSix) + le(kOne) +
-                                                le(kTwo) + le(kThree));
+    std::string file = write("le.pfm", "PF\n1 2\n-1.0\n" + le(kFour) + le(kFive) + le(kSix) + le(kOne) +
+                             le(kTwo) + le(kThree));
     rt::RgbImage image = rt::readImage(file);
     ASSERT_EQ(image.width, 1);
     ASSERT_EQ(image.height, 2);
@@ -153,8 +123,8 @@ TEST_F(ImageIoTest, ReadsLittleEndianPfmTopRowFirst) {
 }
 
 TEST_F(ImageIoTest, ReadsBigEndianPfm) {
-    std::string file = writeBytes("be.pfm", "PF\n2 1\n1.0\n" + be(kOne) + be(kTwo) + be(kThree) + be(kFour) +
-                                                be(kFive) + be(kSix));
+    std::string file = write("be.pfm", "PF\n2 1\n1.0\n" + be(kOne) + be(kTwo) + be(kThree) + be(kFour) +
+                             be(kFive) + be(kSix));
     rt::RgbImage image = rt::readImage(file);
     ASSERT_EQ(image.width, 2);
     ASSERT_EQ(image.height, 1);
@@ -163,18 +133,18 @@ TEST_F(ImageIoTest, ReadsBigEndianPfm) {
 
 TEST_F(ImageIoTest, ReadsGreyscalePfmAsRgb) {
     // 1x2, bottom row (0.25) stored first.
-    std::string file = writeBytes("grey.pfm", "Pf\n1 2\n-1\n" + le(kQuarter) + le(kHalf));
+    std::string file = write("grey.pfm", "Pf\n1 2\n-1\n" + le(kQuarter) + le(kHalf));
     rt::RgbImage image = rt::readImage(file);
     EXPECT_EQ(image.pixels, (std::vector<float>{0.5f, 0.5f, 0.5f, 0.25f, 0.25f, 0.25f}));
 }
 
 TEST_F(ImageIoTest, PfmScaleMagnitudeMultiplies) {
-    std::string file = writeBytes("scaled.pfm", "Pf\n1 1\n-2.0\n" + le(kQuarter));
+    std::string file = write("scaled.pfm", "Pf\n1 1\n-2.0\n" + le(kQuarter));
     EXPECT_EQ(rt::readImage(file).pixels, (std::vector<float>{0.5f, 0.5f, 0.5f}));
 }
 
 TEST_F(ImageIoTest, ReadsP3WithCommentsAndOddMaxval) {
-    std::string file = writeBytes("c.ppm", "P3\n# made by hand\n2 # width\n1\n15\n15 0 5 # first pixel\n\n3 6 9");
+    std::string file = write("c.ppm", "P3\n# made by hand\n2 # width\n1\n15\n15 0 5 # first pixel\n\n3 6 9");
     rt::RgbImage image = rt::readImage(file);
     ASSERT_EQ(image.width, 2);
     ASSERT_EQ(image.height, 1);
@@ -182,13 +152,13 @@ TEST_F(ImageIoTest, ReadsP3WithCommentsAndOddMaxval) {
 }
 
 TEST_F(ImageIoTest, ReadsP6WithHeaderCommentAndMaxval100) {
-    std::string file = writeBytes("c.ppm", std::string("P6 # comment\n1 1\n100\n") + char(50) + char(100) + char(0));
+    std::string file = write("c.ppm", std::string("P6 # comment\n1 1\n100\n") + char(50) + char(100) + char(0));
     EXPECT_EQ(rt::readImage(file).pixels, (std::vector<float>{0.5f, 1.0f, 0.0f}));
 }
 
 TEST_F(ImageIoTest, Reads16BitP6BigEndian) {
     std::string raster = {char(0xff), char(0xff), char(0x80), char(0x00), char(0x00), char(0x01)};
-    std::string file = writeBytes("16.ppm", "P6\n1 1\n65535\n" + raster);
+    std::string file = write("16.ppm", "P6\n1 1\n65535\n" + raster);
     EXPECT_EQ(rt::readImage(file).pixels, (std::vector<float>{1.0f, 32768.0f / 65535, 1.0f / 65535}));
 }
 
@@ -227,7 +197,7 @@ TEST_F(ImageIoTest, MalformedP3ReportsPathAndLine) {
     };
     int n = 0;
     for (const Case &c : cases) {
-        std::string file = writeBytes("bad" + std::to_string(n++) + ".ppm", c.contents);
+        std::string file = write("bad" + std::to_string(n++) + ".ppm", c.contents);
         std::string message = readError(file);
         EXPECT_NE(message.find(file + c.where), std::string::npos) << c.contents << " -> " << message;
         EXPECT_NE(message.find(c.reason), std::string::npos) << c.contents << " -> " << message;
@@ -255,7 +225,7 @@ TEST_F(ImageIoTest, MalformedBinaryFilesReportPath) {
     };
     int n = 0;
     for (const std::string &contents : cases) {
-        std::string file = writeBytes("bad" + std::to_string(n++) + ".img", contents);
+        std::string file = write("bad" + std::to_string(n++) + ".img", contents);
         std::string message = readError(file);
         EXPECT_EQ(message.rfind(file + ":", 0), 0u) << "case " << n - 1 << " -> '" << message << "'";
     }

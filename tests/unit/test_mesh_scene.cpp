@@ -3,10 +3,7 @@
 // where the spec's (u, v) convention puts them.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <filesystem>
-#include <fstream>
 #include <string>
 
 #include "raytracer/core/error.h"
@@ -14,20 +11,15 @@
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/renderer.h"
 #include "raytracer/render/tonemap.h"
+#include "temp_dir_test.h"
 
 namespace rt {
 namespace {
 
 namespace fs = std::filesystem;
 
-class MeshSceneTest : public ::testing::Test {
+class MeshSceneTest : public rt_test::TempDirTest {
 protected:
-    void SetUp() override {
-        dir_ = fs::temp_directory_path() / ("rt_test_mesh_" + std::to_string(::getpid()));
-        fs::create_directories(dir_);
-    }
-    void TearDown() override { fs::remove_all(dir_); }
-    void write(const std::string &name, const std::string &text) { std::ofstream(dir_ / name) << text; }
     Scene load(const std::string &json) { return loadSceneFromString(json, "test.json", dir_.string()); }
     RgbImage render(const Scene &scene) {
         auto integrator = makeIntegrator(scene);
@@ -38,7 +30,6 @@ protected:
         for (size_t i = 0; i < bytes.pixels.size(); ++i) out.pixels[i] = float(bytes.pixels[i]) / 255.0f;
         return out;
     }
-    fs::path dir_;
 };
 
 const char *kCamera = R"("camera": {"width": 64, "height": 48, "position": [1.5, 1.2, -2.5], "lookAt": [0, 0.2, 0],

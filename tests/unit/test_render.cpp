@@ -18,6 +18,7 @@
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/renderer.h"
 #include "raytracer/render/tonemap.h"
+#include "temp_dir_test.h"
 
 namespace rt {
 namespace {
@@ -327,27 +328,7 @@ RunResult runBinary(const std::string &arguments) {
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
 }
 
-std::string readBytes(const fs::path &path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-class BinaryTest : public ::testing::Test {
-protected:
-    void SetUp() override {
-        dir_ = fs::temp_directory_path() / ("rt_test_cli_" + std::to_string(::getpid()));
-        fs::create_directories(dir_);
-    }
-    void TearDown() override { fs::remove_all(dir_); }
-    fs::path write(const std::string &name, const std::string &text) {
-        fs::path p = dir_ / name;
-        std::ofstream(p) << text;
-        return p;
-    }
-    fs::path dir_;
-};
+class BinaryTest : public rt_test::TempDirTest {};
 
 TEST_F(BinaryTest, OutputIsIdenticalForAnyThreadCount) {
     fs::path scene = kSourceDir / "jsons" / "area_light.json";

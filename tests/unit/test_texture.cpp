@@ -2,17 +2,13 @@
 // coordinates"): texel centres at s = (i + 0.5) / W, t = 1 - (j + 0.5) / H.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
-#include <filesystem>
 #include <limits>
 #include <string>
 
 #include "raytracer/core/error.h"
 #include "raytracer/io/image.h"
 #include "raytracer/scene/texture.h"
-
-namespace fs = std::filesystem;
+#include "temp_dir_test.h"
 
 namespace {
 
@@ -99,22 +95,7 @@ TEST(TextureSample, NonFiniteCoordinatesDoNotCrash) {
     EXPECT_TRUE(rt::isFinite(c));
 }
 
-class TextureFileTest : public ::testing::Test {
-protected:
-    void SetUp() override {
-        dir_ = fs::temp_directory_path() /
-               ("rt_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-                std::to_string(getpid()));
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override {
-        std::error_code ignored;
-        fs::remove_all(dir_, ignored);
-    }
-    std::string path(const std::string &name) const { return (dir_ / name).string(); }
-    fs::path dir_;
-};
+class TextureFileTest : public rt_test::TempDirTest {};
 
 TEST_F(TextureFileTest, P3P6AndPngOfTheSamePixelsSampleIdentically) {
     rt::Rgb8Image image;
