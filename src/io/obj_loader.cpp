@@ -8,9 +8,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <istream>
 #include <map>
 #include <set>
-#include <istream>
 #include <streambuf>
 #include <utility>
 
@@ -200,6 +200,9 @@ ObjMesh loadObj(const std::string &path) {
     size_t face = 0;
     size_t degenerateFaces = 0, approximateFaces = 0;
     int firstDegenerateLine = 0, firstApproximateLine = 0;
+    // Reused from face to face: a big mesh has millions of them.
+    std::vector<Vec3> polygon;
+    std::vector<std::array<uint32_t, 3>> pieces;
     for (const tinyobj::shape_t &shape : shapes) {
         const tinyobj::mesh_t &m = shape.mesh;
         size_t offset = 0;
@@ -210,7 +213,7 @@ ObjMesh loadObj(const std::string &path) {
                 throw InputError(path + ": internal error: tinyobjloader returned inconsistent faces");
             const tinyobj::index_t *idx = &m.indices[offset];
             offset += corners;
-            std::vector<Vec3> polygon;
+            polygon.clear();
             for (size_t k = 0; k < corners; ++k) {
                 // The scan checked every index; this guards against a disagreement with tinyobjloader.
                 if (idx[k].vertex_index < 0 || size_t(idx[k].vertex_index) >= vertexCount ||
@@ -218,11 +221,10 @@ ObjMesh loadObj(const std::string &path) {
                     fail(path, line, "f: index out of range");
                 polygon.push_back(mesh.positions[size_t(idx[k].vertex_index)]);
             }
-            std::vector<std::array<uint32_t, 3>> pieces;
             bool exact = true;
             // A triangle is kept as written even when degenerate: the scene
             // loader skips (and counts) those after the transform.
-            if (corners == 3) pieces.push_back({0, 1, 2});
+            if (corners == 3) pieces.assign(1, {0, 1, 2});
             else pieces = triangulatePolygon(polygon, &exact);
             if (pieces.empty() && degenerateFaces++ == 0) firstDegenerateLine = line;
             if (!exact && approximateFaces++ == 0) firstApproximateLine = line;
