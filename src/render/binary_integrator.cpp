@@ -10,10 +10,7 @@ Color BinaryIntegrator::radiance(const Scene &scene, const Ray &cameraRay, Sampl
 
 void BinaryIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active,
                                      SampleContext *contexts, Color *out) const {
-    static_assert(kRayBatch == 8, "one tMax per ray of a batch");
-    const Float tMax[kRayBatch] = {kInfinity, kInfinity, kInfinity, kInfinity,
-                                   kInfinity, kInfinity, kInfinity, kInfinity};
-    uint32_t hit = scene.occludedBatch(cameraRays, tMax, active);
+    uint32_t hit = scene.occludedBatch(cameraRays, kUnlimitedBatch, active);
     for (uint32_t m = active; m; m &= m - 1) {
         int i = countTrailingZeros(m);
         ++contexts[i].rays;

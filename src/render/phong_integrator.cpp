@@ -120,11 +120,8 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
         Integrator::radianceBatch(scene, cameraRays, active, contexts, out);
         return;
     }
-    static_assert(kRayBatch == 8, "the batch arrays below hold eight rays");
-    const Float infinite[kRayBatch] = {kInfinity, kInfinity, kInfinity, kInfinity,
-                                       kInfinity, kInfinity, kInfinity, kInfinity};
     Hit hits[kRayBatch];
-    uint32_t hitMask = scene.intersectBatch(cameraRays, infinite, active, hits);
+    uint32_t hitMask = scene.intersectBatch(cameraRays, kUnlimitedBatch, active, hits);
     // Built only for the rays that hit (a whole array would be zeroed first).
     alignas(Shading) unsigned char shadingStorage[kRayBatch][sizeof(Shading)];
     Shading *shading[kRayBatch];

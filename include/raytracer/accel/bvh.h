@@ -29,6 +29,10 @@ struct AcceptAll {
 
 // The most rays Bvh::intersectBatch / occludedBatch take at once.
 constexpr int kRayBatch = 8;
+// tMax for each ray of a batch that may go any distance (camera rays).
+inline constexpr Float kUnlimitedBatch[kRayBatch] = {kInfinity, kInfinity, kInfinity, kInfinity,
+                                                     kInfinity, kInfinity, kInfinity, kInfinity};
+static_assert(kRayBatch == 8, "kUnlimitedBatch lists eight infinities");
 
 // Bit (8 r + c) of m moves to bit (8 c + r): the 8x8 bit matrix transposed
 // (Warren, "Hacker's Delight", 7-3).
