@@ -27,6 +27,15 @@ public:
         }
         return rng_;
     }
+    // The next dimensions of this sample's point in the path's sample
+    // space. The path tracer draws every decision of a path through these,
+    // in the same order for every path, so that a stratified or
+    // low-discrepancy sampler can spread each dimension well.
+    Float get1D() { return rng().uniform(); }
+    Vec2 get2D() {
+        Float a = get1D();
+        return {a, get1D()};
+    }
     uint64_t rays = 0;
 
 private:
