@@ -43,6 +43,7 @@ set(RT_GEOMETRY_SOURCES
   src/geometry/cylinder.cpp
   src/geometry/triangle.cpp
   src/geometry/polygon.cpp
+  src/geometry/shape_sampling.cpp
 )
 set(RT_SCENE_SOURCES
   src/scene/camera.cpp
@@ -70,6 +71,7 @@ set(RT_RENDER_SOURCES
   src/render/binary_integrator.cpp
   src/render/phong_integrator.cpp
   src/render/bsdf.cpp
+  src/render/light_bvh.cpp
   src/render/light_sampler.cpp
   src/render/path_integrator.cpp
   src/render/renderer.cpp

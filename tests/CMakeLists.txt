@@ -19,6 +19,7 @@ set(RT_TEST_SOURCES
   unit/test_bvh.cpp
   unit/test_mesh_scene.cpp
   unit/test_pathtracing.cpp
+  unit/test_light_sampling.cpp
 )
 
 add_executable(raytracer_tests ${RT_TEST_SOURCES})

@@ -77,9 +77,10 @@ private:
     // one-sided emitter: two triangles wound so that their geometric normal
     // is normalize(u x v), with emission = intensity.
     void preparePathTracing(JsonObject &sceneObject) {
-        for (const Light &light : scene_.lights) {
-            const auto *area = std::get_if<AreaLight>(&light);
+        for (Light &light : scene_.lights) {
+            auto *area = std::get_if<AreaLight>(&light);
             if (!area) continue;
+            area->firstTriangle = int(scene_.triangles.size());
             Material emitter;
             emitter.kd = 0;
             emitter.ks = 0;

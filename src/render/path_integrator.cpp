@@ -24,10 +24,10 @@ constexpr int kRussianRouletteDepth = 5;  // Mitsuba's rr_depth
 // Russian roulette after the first few bounces: the path survives with
 // probability q and is reweighted by 1/q, which never changes the expected
 // value. Returns false when the path ends.
-inline bool survivesRoulette(int depth, Color &throughput, Rng &rng) {
+inline bool survivesRoulette(int depth, Color &throughput, Float u) {
     if (depth + 1 < kRussianRouletteDepth) return true;
     Float q = std::min(maxComponent(throughput), Float(0.95));
-    if (rng.uniform() >= q) return false;
+    if (u >= q) return false;
     throughput = throughput / q;
     return true;
 }
@@ -59,12 +59,13 @@ PathIntegrator::~PathIntegrator() = default;
 
 Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const {
     const int maxBounces = scene.settings.maxBounces;
-    Rng &rng = context.rng();
     Color result(0), throughput(1);
     Ray ray = cameraRay;
+    // The previous surface vertex, for the MIS weight of an emitter that
+    // its BSDF sample hits: its pdf, point and light-choice normal.
     bool lastWasDelta = true;
     Float lastPdf = 0;
-    Vec3 lastPoint;
+    Vec3 lastPoint, lastNormal;
 
     // The homogeneous medium the path is travelling through (inside a
     // subsurface material), or none.
@@ -80,8 +81,9 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
             // (single-scattering-albedo-agnostic spectral MIS, as in pbrt-v4's
             // hero-wavelength approach but over RGB).
             Color sigmaT = medium->sigmaA + medium->sigmaS;
-            int channel = std::min(int(rng.uniform() * 3), 2);
-            Float flight = sigmaT[channel] > 0 ? -std::log(1 - rng.uniform()) / sigmaT[channel] : kInfinity;
+            Vec2 uFlight = context.get2D();
+            int channel = std::min(int(uFlight.x * 3), 2);
+            Float flight = sigmaT[channel] > 0 ? -std::log(1 - uFlight.y) / sigmaT[channel] : kInfinity;
             Float boundary = found ? hit.t : kInfinity;
             if (flight < boundary) {
                 Color transmittance = exp(-sigmaT * flight);
@@ -89,9 +91,10 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
                 throughput *= medium->sigmaS * transmittance / pdf;
                 if (depth >= maxBounces || !(pdf > 0)) break;
                 Vec3 p = ray.at(flight);
-                ray = Ray{p, sampleHenyeyGreenstein(ray.d, medium->g, rng.uniform(), rng.uniform())};
+                Vec2 uPhase = context.get2D();
+                ray = Ray{p, sampleHenyeyGreenstein(ray.d, medium->g, uPhase.x, uPhase.y)};
                 lastWasDelta = true;  // no light sampling inside the medium
-                if (!survivesRoulette(depth, throughput, rng)) break;
+                if (!survivesRoulette(depth, throughput, context.get1D())) break;
                 continue;
             }
             if (!found) break;  // a medium without a closed boundary
@@ -110,8 +113,8 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         Color le = emitted(m, si, ray.d);
         if (!isBlack(le)) {
             Float weight = 1;
-            if (!lastWasDelta && primitiveKind(hit.primitive) == PrimitiveKind::Triangle) {
-                Float lightPdf = lights_->pdf(primitiveIndex(hit.primitive), lastPoint, si.p);
+            if (!lastWasDelta) {
+                Float lightPdf = lights_->pdf(lastPoint, lastNormal, hit.primitive, si.p, si.geometricNormal);
                 weight = powerHeuristic(lastPdf, lightPdf);
             }
             result += throughput * le * weight;
@@ -124,35 +127,33 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         bool entering = dot(ray.d, si.geometricNormal) < 0;
         SurfaceBsdf bsdf(m, scene.surfaceColor(si), si.shadingNormal, wo, entering);
 
-        // Next-event estimation: every point light, and one point on one
-        // emissive triangle combined with BSDF sampling by MIS.
+        // Every surface vertex draws the same dimensions in the same order,
+        // used or not, so that each decision keeps its own well-spread
+        // dimensions in a low-discrepancy sampler.
+        Float uLight = context.get1D();
+        Vec2 uLightPoint = context.get2D();
+        Float uLobe = context.get1D();
+        Vec2 uDirection = context.get2D();
+        Float uRoulette = context.get1D();
+        // The light BVH weighs lights by the cosine at this point, unless
+        // light may arrive from behind the surface too.
+        bool transmits = m.isRefractive || m.hasSubsurface() || m.opacity < 1;
+        Vec3 lightChoiceNormal = transmits ? Vec3(0) : si.shadingNormal;
+
+        // Next-event estimation: one light chosen by the light BVH, one
+        // point on it, combined with BSDF sampling by MIS.
         if (bsdf.hasSmoothLobes() && !lights_->empty()) {
-            auto shadowed = [&](const Vec3 &target, const Vec3 &wi) {
-                Vec3 start = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, wi);
-                Vec3 span = target - start;
-                Float spanLength = length(span);
-                ++context.rays;
-                return scene.transmittance(Ray{start, span / spanLength}, spanLength * (1 - Float(1e-4)));
-            };
-            for (const PointLight &light : lights_->pointLights()) {
-                Vec3 toLight = light.position - si.p;
-                Float d2 = lengthSquared(toLight);
-                Vec3 wi = toLight / std::sqrt(d2);
-                Color f = bsdf.eval(wi);
-                if (isBlack(f)) continue;
-                Color visible = shadowed(light.position, wi);
-                // Radiant intensity I gives irradiance I cos / d^2.
-                if (!isBlack(visible)) result += throughput * f * visible * light.intensity / d2;
-            }
             LightSample ls;
-            Float u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
-            if (lights_->sampleArea(si.p, u0, u1, u2, &ls)) {
-                Vec3 wi = normalize(ls.position - si.p);
-                Color f = bsdf.eval(wi);
+            if (lights_->sample(si.p, lightChoiceNormal, uLight, uLightPoint, &ls)) {
+                Color f = bsdf.eval(ls.wi);
                 if (!isBlack(f)) {
-                    Color visible = shadowed(ls.position, wi);
+                    Vec3 start = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, ls.wi);
+                    Vec3 span = ls.position - start;
+                    Float spanLength = length(span);
+                    ++context.rays;
+                    Color visible = scene.transmittance(Ray{start, span / spanLength}, spanLength * (1 - Float(1e-4)));
                     if (!isBlack(visible)) {
-                        Float weight = powerHeuristic(ls.pdf, bsdf.pdf(wi));
+                        Float weight = ls.delta ? 1 : powerHeuristic(ls.pdf, bsdf.pdf(ls.wi));
                         result += throughput * f * visible * ls.radiance * (weight / ls.pdf);
                     }
                 }
@@ -160,8 +161,7 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         }
 
         BsdfSample bs;
-        Float v0 = rng.uniform(), v1 = rng.uniform(), v2 = rng.uniform();
-        if (!bsdf.sample(v0, v1, v2, &bs)) break;
+        if (!bsdf.sample(uLobe, uDirection.x, uDirection.y, &bs)) break;
         throughput *= bs.weight;
         if (isBlack(throughput)) break;
         lastWasDelta = bs.delta;
@@ -170,9 +170,10 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         // leaving it (or reflecting off it from outside) ends one.
         if (m.hasSubsurface()) medium = dot(bs.wi, si.geometricNormal) < 0 ? &m : nullptr;
         lastPoint = si.p;
+        lastNormal = lightChoiceNormal;
         ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
 
-        if (!survivesRoulette(depth, throughput, rng)) break;
+        if (!survivesRoulette(depth, throughput, uRoulette)) break;
     }
     return result;
 }

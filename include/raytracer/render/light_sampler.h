@@ -1,46 +1,67 @@
-// The emitters a path tracer samples directly: every point light at every
-// shading point (a few delta lights; choosing one by power is a poor bet
-// when they stand at different distances), plus one emissive triangle (area
-// lights become two such triangles in pathtracing mode) chosen in
-// proportion to its power.
+// The lights a path tracer samples directly: every emitter, whatever its
+// shape (point lights, emissive triangles, spheres and cylinders, and
+// arealights as rectangles), in one light BVH that picks a light for each
+// shading point; then a point on it by the best density its shape allows
+// (shape_sampling.h). pdf() gives, for a BSDF-sampled ray that hit an
+// emitter, exactly the density light sampling would have used, for MIS.
 #pragma once
 
 #include <vector>
 
+#include "raytracer/geometry/shape_sampling.h"
+#include "raytracer/render/light_bvh.h"
 #include "raytracer/scene/scene.h"
 
 namespace rt {
 
 struct LightSample {
-    Vec3 position;
-    Color radiance;     // emitted radiance toward the shading point
-    Float pdf = 0;      // solid-angle pdf, including the choice of this triangle
+    Vec3 position;      // the point on the light
+    Vec3 wi;            // unit direction from the shading point to it
+    Float distance = 0; // from the shading point
+    Color radiance;     // emitted radiance toward the shading point; for a
+                        // point light the irradiance I / d^2 at normal incidence
+    Float pdf = 0;      // solid-angle density including the light's choice;
+                        // for a point light the probability of choosing it
+    bool delta = false; // a point light: no MIS
 };
 
 class LightSampler {
 public:
     explicit LightSampler(const Scene &scene);
 
-    bool empty() const { return cdf_.empty() && pointLights_.empty(); }
-    const std::vector<PointLight> &pointLights() const { return pointLights_; }
-    // Samples an emissive triangle for shading point p: u0 picks it, (u1,
-    // u2) the point on it.
-    bool sampleArea(const Vec3 &p, Float u0, Float u1, Float u2, LightSample *out) const;
-    // Solid-angle pdf with which sample() would have chosen the point `lightPoint`
-    // on emissive triangle `triangle`, seen from p. 0 if it is not a light.
-    Float pdf(uint32_t triangle, const Vec3 &p, const Vec3 &lightPoint) const;
+    bool empty() const { return emitters_.empty(); }
+    size_t lightCount() const { return emitters_.size(); }
+    // A light for shading point p picked with uLight, and a point on it
+    // with uPoint. n is the surface normal at p, or zero where the surface
+    // transmits light (then every direction counts). False when no light
+    // can contribute (nothing to add).
+    bool sample(const Vec3 &p, const Vec3 &n, Float uLight, Vec2 uPoint, LightSample *out) const;
+    // The density sample(p, n, ...) has at the point `lightPoint` (normal
+    // `lightNormal`) of `primitive`; 0 when the primitive is no light.
+    Float pdf(const Vec3 &p, const Vec3 &n, uint32_t primitive, const Vec3 &lightPoint,
+              const Vec3 &lightNormal) const;
+    // The probability that sample() picks light `light` (tests).
+    Float selectionProbability(const Vec3 &p, const Vec3 &n, uint32_t light) const { return bvh_.pmf(p, n, light); }
+    const LightBvh &bvh() const { return bvh_; }
 
 private:
+    enum class Kind : uint8_t { Point, Triangle, Rectangle, Sphere, Cylinder };
     struct Emitter {
-        uint32_t triangle;
-        Float area;
+        Kind kind;
+        uint32_t index;  // into the scene's arrays, or points_ / rectangles_
+        Color radiance;  // emitted radiance (point lights: intensity)
     };
+    void add(Kind kind, uint32_t index, const Color &radiance, const LightBounds &bounds);
+    Float pointPdf(const Emitter &e, const Vec3 &p, const Vec3 &lightPoint, const Vec3 &lightNormal) const;
+
     const Scene *scene_;
-    std::vector<PointLight> pointLights_;
     std::vector<Emitter> emitters_;
-    std::vector<Float> cdf_;     // cumulative, last = 1
-    std::vector<Float> pmf_;
-    std::vector<int> triangleEmitter_;  // triangle index -> emitter, -1 if none
+    std::vector<LightBounds> bounds_;
+    std::vector<Vec3> points_;
+    std::vector<Rectangle> rectangles_;
+    LightBvh bvh_;
+    // Primitive index -> light, -1 where none.
+    std::vector<int32_t> triangleLight_, sphereLight_, cylinderLight_;
 };
 
 }  // namespace rt

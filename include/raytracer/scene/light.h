@@ -22,6 +22,8 @@ struct AreaLight {
     Vec3 v;
     Color intensity;
     int samples = 16;  // phong: points on a stratified grid
+    // Pathtracing: the first of the two emitting triangles it became.
+    int firstTriangle = -1;
 
     Vec3 normal() const { return normalize(cross(u, v)); }
     Float area() const { return 4 * length(cross(u, v)); }

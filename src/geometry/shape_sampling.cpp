@@ -1,0 +1,296 @@
+#include "raytracer/geometry/shape_sampling.h"
+
+#include <cmath>
+
+namespace rt {
+
+namespace {
+
+constexpr double kPiD = 3.14159265358979323846;
+
+// The spherical constructions run in double: they subtract angles near pi
+// and would lose most of a float's digits on small or distant shapes.
+struct DVec3 {
+    double x = 0, y = 0, z = 0;
+    DVec3() = default;
+    DVec3(double x_, double y_, double z_) : x(x_), y(y_), z(z_) {}
+    explicit DVec3(const Vec3 &v) : x(v.x), y(v.y), z(v.z) {}
+    DVec3 operator+(const DVec3 &o) const { return {x + o.x, y + o.y, z + o.z}; }
+    DVec3 operator-(const DVec3 &o) const { return {x - o.x, y - o.y, z - o.z}; }
+    DVec3 operator*(double s) const { return {x * s, y * s, z * s}; }
+    DVec3 operator-() const { return {-x, -y, -z}; }
+    Vec3 toVec3() const { return Vec3(Float(x), Float(y), Float(z)); }
+};
+double dot(const DVec3 &a, const DVec3 &b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+DVec3 cross(const DVec3 &a, const DVec3 &b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+double length(const DVec3 &v) { return std::sqrt(dot(v, v)); }
+DVec3 normalize(const DVec3 &v) {
+    double l = length(v);
+    return l > 0 ? v * (1 / l) : v;
+}
+double safeSqrt(double v) { return std::sqrt(std::max(0.0, v)); }
+
+// Angle between unit vectors without acos's loss near 0 and pi (pbrt-v4 3.3.2).
+double angleBetween(const DVec3 &a, const DVec3 &b) {
+    if (dot(a, b) < 0) return kPiD - 2 * std::asin(std::min(1.0, length(a + b) / 2));
+    return 2 * std::asin(std::min(1.0, length(b - a) / 2));
+}
+
+// Solid-angle density of area sampling: d^2 / (|cos| A).
+Float areaToSolidAngle(const Vec3 &ref, const Vec3 &point, const Vec3 &normal, Float area) {
+    Vec3 w = point - ref;
+    Float d2 = lengthSquared(w);
+    if (!(d2 > 0) || !(area > 0)) return 0;
+    Float cosine = std::abs(dot(normal, w)) / std::sqrt(d2);
+    return cosine > 0 ? d2 / (cosine * area) : 0;
+}
+
+bool finishAreaSample(const Vec3 &ref, const Vec3 &p, const Vec3 &n, Float area, ShapeSample *out) {
+    out->p = p;
+    out->n = n;
+    out->pdf = areaToSolidAngle(ref, p, n, area);
+    return out->pdf > 0 && std::isfinite(out->pdf);
+}
+
+// Below sin^2(1.5 degrees) the cone's 1 - cos(theta_max) is taken from its
+// Taylor series (pbrt-v4 6.2.4): the direct form cancels catastrophically.
+constexpr Float kSmallConeSin2 = Float(0.00068523);
+
+bool insideSphere(const Sphere &s, const Vec3 &ref) {
+    return lengthSquared(ref - s.center) <= s.radius * s.radius * Float(1.0001);
+}
+
+Float oneMinusCosConeMax(Float sin2ThetaMax) {
+    if (sin2ThetaMax < kSmallConeSin2) return sin2ThetaMax / 2;
+    return 1 - std::sqrt(std::max(Float(0), 1 - sin2ThetaMax));
+}
+
+// Spherical triangles below this solid angle are sampled by area (the
+// construction's precision runs out and area sampling is then as good);
+// above the upper one (almost a hemisphere) too, as pbrt-v4 does.
+constexpr double kMinSphericalTriangle = 1e-4;
+constexpr double kMaxSphericalTriangle = 6.2;
+constexpr double kMinSphericalRectangle = 1e-5;
+
+bool useSphericalTriangle(double solidAngle) {
+    return solidAngle > kMinSphericalTriangle && solidAngle < kMaxSphericalTriangle;
+}
+
+// Urena et al. 2013, section 3: the spherical rectangle of `rect` seen from
+// `ref`, in the rectangle's local frame (x along ex, y along ey, the
+// rectangle at z = z0 < 0).
+struct SphericalRectangle {
+    DVec3 origin, x, y, z;
+    double x0 = 0, y0 = 0, x1 = 0, y1 = 0, z0 = 0;
+    double b0 = 0, b1 = 0, k = 0, solidAngle = 0;
+
+    SphericalRectangle(const Rectangle &rect, const Vec3 &ref) : origin(ref) {
+        DVec3 ex(rect.ex), ey(rect.ey);
+        double exLength = length(ex), eyLength = length(ey);
+        x = ex * (1 / exLength);
+        y = ey * (1 / eyLength);
+        z = cross(x, y);
+        DVec3 d = DVec3(rect.corner) - origin;
+        z0 = dot(d, z);
+        if (z0 > 0) {
+            z = -z;
+            z0 = -z0;
+        }
+        x0 = dot(d, x);
+        y0 = dot(d, y);
+        x1 = x0 + exLength;
+        y1 = y0 + eyLength;
+        if (!(std::abs(z0) > 0)) return;
+        // Normals of the four planes through the origin and an edge.
+        DVec3 n0 = normalize(DVec3(0, z0, -y0)), n1 = normalize(DVec3(-z0, 0, x1));
+        DVec3 n2 = normalize(DVec3(0, -z0, y1)), n3 = normalize(DVec3(z0, 0, -x0));
+        double g0 = std::acos(std::clamp(-dot(n0, n1), -1.0, 1.0));
+        double g1 = std::acos(std::clamp(-dot(n1, n2), -1.0, 1.0));
+        double g2 = std::acos(std::clamp(-dot(n2, n3), -1.0, 1.0));
+        double g3 = std::acos(std::clamp(-dot(n3, n0), -1.0, 1.0));
+        b0 = n0.z;
+        b1 = n2.z;
+        k = 2 * kPiD - g2 - g3;
+        solidAngle = g0 + g1 - k;
+        if (!(solidAngle > 0) || !std::isfinite(solidAngle)) solidAngle = 0;
+    }
+
+    bool usable() const { return solidAngle > kMinSphericalRectangle; }
+
+    // Urena et al. 2013, algorithm 1: the point for (u, v) in [0,1)^2.
+    DVec3 sample(double u, double v) const {
+        double au = u * solidAngle + k;
+        double sinAu = std::sin(au);
+        double fu = (std::cos(au) * b0 - b1) / (std::abs(sinAu) > 1e-300 ? sinAu : 1e-300);
+        double cu = std::clamp(std::copysign(1.0, fu) / std::sqrt(fu * fu + b0 * b0), -1.0, 1.0);
+        double xu = std::clamp(-(cu * z0) / std::max(safeSqrt(1 - cu * cu), 1e-300), x0, x1);
+        double d = std::sqrt(xu * xu + z0 * z0);
+        double h0 = y0 / std::sqrt(d * d + y0 * y0), h1 = y1 / std::sqrt(d * d + y1 * y1);
+        double hv = h0 + v * (h1 - h0), hv2 = hv * hv;
+        double yv = hv2 < 1 - 1e-12 ? hv * d / std::sqrt(1 - hv2) : y1;
+        yv = std::clamp(yv, y0, y1);
+        return origin + x * xu + y * yv + z * z0;
+    }
+};
+
+}  // namespace
+
+// --- sphere -----------------------------------------------------------------
+
+bool sampleSphere(const Sphere &s, const Vec3 &ref, Vec2 u, ShapeSample *out) {
+    if (insideSphere(s, ref)) {
+        // Uniform on the whole sphere (pbrt-v4 A.5.3).
+        Float z = 1 - 2 * u.x;
+        Float r = std::sqrt(std::max(Float(0), 1 - z * z));
+        Float phi = 2 * kPi * u.y;
+        Vec3 n(r * std::cos(phi), r * std::sin(phi), z);
+        return finishAreaSample(ref, s.center + n * s.radius, n, 4 * kPi * s.radius * s.radius, out);
+    }
+    Vec3 toRef = ref - s.center;
+    Float dc2 = lengthSquared(toRef);
+    Float dc = std::sqrt(dc2);
+    Float sin2ThetaMax = s.radius * s.radius / dc2;
+    Float sinThetaMax = std::sqrt(sin2ThetaMax);
+    Float oneMinusCosMax = oneMinusCosConeMax(sin2ThetaMax);
+    // A direction uniform in the cone: cos(theta) uniform in [cos(theta_max), 1].
+    Float cosTheta, sin2Theta;
+    if (sin2ThetaMax < kSmallConeSin2) {
+        sin2Theta = sin2ThetaMax * u.x;
+        cosTheta = std::sqrt(1 - sin2Theta);
+    } else {
+        cosTheta = 1 - u.x * oneMinusCosMax;
+        sin2Theta = std::max(Float(0), 1 - cosTheta * cosTheta);
+    }
+    // The angle alpha at the centre between the reference point and the
+    // point where that direction meets the sphere (pbrt-v4 6.2.4).
+    Float cosAlpha = sin2Theta / sinThetaMax +
+                     cosTheta * std::sqrt(std::max(Float(0), 1 - sin2Theta / sin2ThetaMax));
+    Float sinAlpha = std::sqrt(std::max(Float(0), 1 - cosAlpha * cosAlpha));
+    Float phi = 2 * kPi * u.y;
+    Vec3 w = toRef / dc, t, b;
+    coordinateSystem(w, &t, &b);
+    Vec3 n = normalize(w * cosAlpha + t * (sinAlpha * std::cos(phi)) + b * (sinAlpha * std::sin(phi)));
+    out->p = s.center + n * s.radius;
+    out->n = n;
+    out->pdf = 1 / (2 * kPi * oneMinusCosMax);
+    return std::isfinite(out->pdf);
+}
+
+Float sphereSamplePdf(const Sphere &s, const Vec3 &ref, const Vec3 &point) {
+    if (insideSphere(s, ref))
+        return areaToSolidAngle(ref, point, s.outwardNormal(point), 4 * kPi * s.radius * s.radius);
+    Float sin2ThetaMax = s.radius * s.radius / lengthSquared(ref - s.center);
+    return 1 / (2 * kPi * oneMinusCosConeMax(sin2ThetaMax));
+}
+
+// --- cylinder ---------------------------------------------------------------
+
+namespace {
+Float cylinderArea(const Cylinder &c) {
+    return 2 * kPi * c.radius * (2 * c.halfHeight) + 2 * kPi * c.radius * c.radius;
+}
+}  // namespace
+
+bool sampleCylinder(const Cylinder &c, const Vec3 &ref, Vec2 u, ShapeSample *out) {
+    Float body = 2 * kPi * c.radius * (2 * c.halfHeight);
+    Float cap = kPi * c.radius * c.radius;
+    Float total = body + 2 * cap;
+    Vec3 t, b;
+    coordinateSystem(c.axis, &t, &b);
+    Float phi = 2 * kPi * u.y;
+    Vec3 radial = t * std::cos(phi) + b * std::sin(phi);
+    Float pick = u.x * total;
+    if (pick < body) {
+        Float along = (2 * (pick / body) - 1) * c.halfHeight;
+        return finishAreaSample(ref, c.center + c.axis * along + radial * c.radius, radial, total, out);
+    }
+    pick -= body;
+    bool top = pick < cap;
+    Float s = std::min((top ? pick : pick - cap) / cap, Float(1));
+    Vec3 n = top ? c.axis : -c.axis;
+    // Uniform on the disc: radius sqrt(s) (pbrt-v4 A.5.1).
+    Vec3 p = c.center + n * c.halfHeight + radial * (c.radius * std::sqrt(s));
+    return finishAreaSample(ref, p, n, total, out);
+}
+
+Float cylinderSamplePdf(const Cylinder &c, const Vec3 &ref, const Vec3 &point, const Vec3 &normal) {
+    return areaToSolidAngle(ref, point, normal, cylinderArea(c));
+}
+
+// --- triangle ---------------------------------------------------------------
+
+double sphericalTriangleArea(const TriangleGeometry &tri, const Vec3 &ref) {
+    DVec3 o(ref), v0(tri.v0);
+    DVec3 a = normalize(v0 - o), b = normalize(v0 + DVec3(tri.e1) - o), c = normalize(v0 + DVec3(tri.e2) - o);
+    double numerator = std::abs(dot(a, cross(b, c)));
+    double denominator = 1 + dot(a, b) + dot(b, c) + dot(c, a);
+    return 2 * std::atan2(numerator, denominator);
+}
+
+bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeSample *out) {
+    const Vec3 n = tri.geometricNormal();
+    double solidAngle = sphericalTriangleArea(tri, ref);
+    if (!useSphericalTriangle(solidAngle)) {
+        // Uniform on the triangle (pbrt-v4 A.5.5, square-root mapping).
+        Float su = std::sqrt(u.x);
+        Vec3 p = tri.v0 + tri.e1 * (su * (1 - u.y)) + tri.e2 * (su * u.y);
+        return finishAreaSample(ref, p, n, Float(0.5) * length(cross(tri.e1, tri.e2)), out);
+    }
+    // Arvo 1995, "Stratified Sampling of Spherical Triangles": vertex A's
+    // angle alpha, the area A' = u0 * area cut off along edge AC, the
+    // point C' on AC, then a point on the arc from B to C'.
+    DVec3 o(ref), v0(tri.v0);
+    DVec3 a = normalize(v0 - o), b = normalize(v0 + DVec3(tri.e1) - o), c = normalize(v0 + DVec3(tri.e2) - o);
+    DVec3 nab = normalize(cross(a, b)), nbc = normalize(cross(b, c)), nca = normalize(cross(c, a));
+    double alpha = angleBetween(nab, -nca), beta = angleBetween(nbc, -nab), gamma = angleBetween(nca, -nbc);
+    double area = alpha + beta + gamma - kPiD;
+    if (!(area > 0)) return false;
+    double areaPart = double(u.x) * area;
+    double s = std::sin(areaPart - alpha), t = std::cos(areaPart - alpha);
+    double cosAlpha = std::cos(alpha), sinAlpha = std::sin(alpha);
+    double uu = t - cosAlpha, vv = s + sinAlpha * dot(a, b);
+    double q = ((vv * t - uu * s) * cosAlpha - vv) / ((vv * s + uu * t) * sinAlpha);
+    q = std::clamp(q, -1.0, 1.0);
+    DVec3 cPrime = a * q + normalize(c - a * dot(c, a)) * safeSqrt(1 - q * q);
+    double z = 1 - double(u.y) * (1 - dot(cPrime, b));
+    z = std::clamp(z, -1.0, 1.0);
+    DVec3 direction = normalize(b * z + normalize(cPrime - b * dot(cPrime, b)) * safeSqrt(1 - z * z));
+    // Where that direction meets the triangle's plane.
+    DVec3 normal(n);
+    double denominator = dot(direction, normal);
+    if (denominator == 0) return false;
+    double distance = dot(v0 - o, normal) / denominator;
+    if (!(distance > 0)) return false;
+    out->p = (o + direction * distance).toVec3();
+    out->n = n;
+    out->pdf = Float(1 / solidAngle);
+    return std::isfinite(out->pdf);
+}
+
+Float triangleSamplePdf(const TriangleGeometry &tri, const Vec3 &ref, const Vec3 &point) {
+    double solidAngle = sphericalTriangleArea(tri, ref);
+    if (useSphericalTriangle(solidAngle)) return Float(1 / solidAngle);
+    return areaToSolidAngle(ref, point, tri.geometricNormal(), Float(0.5) * length(cross(tri.e1, tri.e2)));
+}
+
+// --- rectangle --------------------------------------------------------------
+
+bool sampleRectangle(const Rectangle &rect, const Vec3 &ref, Vec2 u, ShapeSample *out) {
+    SphericalRectangle spherical(rect, ref);
+    if (!spherical.usable())
+        return finishAreaSample(ref, rect.corner + rect.ex * u.x + rect.ey * u.y, rect.normal(), rect.area(), out);
+    out->p = spherical.sample(u.x, u.y).toVec3();
+    out->n = rect.normal();
+    out->pdf = Float(1 / spherical.solidAngle);
+    return std::isfinite(out->pdf);
+}
+
+Float rectangleSamplePdf(const Rectangle &rect, const Vec3 &ref, const Vec3 &point) {
+    SphericalRectangle spherical(rect, ref);
+    if (spherical.usable()) return Float(1 / spherical.solidAngle);
+    return areaToSolidAngle(ref, point, rect.normal(), rect.area());
+}
+
+}  // namespace rt
