@@ -48,32 +48,43 @@ constexpr int kMedianSplitDepth = 40;
 
 }  // namespace
 
-Float LightBounds::importance(const Vec3 &p, const Vec3 &n) const {
-    Vec3 centre = bounds.centroid();
+LightBvh::PackedBounds::PackedBounds(const LightBounds &b)
+    : centre(b.bounds.centroid()),
+      radius(length(b.bounds.diagonal()) / 2),
+      w(b.w),
+      phi(b.phi),
+      cosThetaO(b.cosThetaO),
+      sinThetaO(safeSqrt(1 - b.cosThetaO * b.cosThetaO)),
+      cosThetaE(b.cosThetaE),
+      twoSided(b.twoSided) {}
+
+// Conty Estevez and Kulla 2018, section 4.1: power over squared distance
+// times the cosine of the smallest angle theta' = max(0, thetaW - thetaO -
+// thetaB) between the direction to p and the cone of normals, as seen from
+// anywhere in the box's bounding sphere (sin thetaB = radius / distance);
+// zero past the emission spread thetaE; times the best cosine at p's
+// surface too when n is not zero. Zero only where no light of the box can
+// reach p.
+Float LightBvh::PackedBounds::importance(const Vec3 &p, const Vec3 &n) const {
     Vec3 fromCentre = p - centre;
     Float distance2 = lengthSquared(fromCentre);
-    Float radius = length(bounds.diagonal()) / 2;
-    // Closer than the box's bounding sphere every direction is possible,
-    // and the distance is taken as that sphere's radius.
-    bool inside = distance2 <= radius * radius;
-    Float d2 = std::max(distance2, std::max(radius * radius, Float(1e-12)));
-    Vec3 wi = distance2 > 0 ? fromCentre / std::sqrt(distance2) : Vec3(0, 0, 1);
-
-    Float cosThetaB = inside ? -1 : safeSqrt(1 - radius * radius / distance2);
-    Float sinThetaB = safeSqrt(1 - cosThetaB * cosThetaB);
-
+    if (distance2 <= radius * radius) {
+        // Inside the bounding sphere every direction is possible.
+        Float result = phi / std::max(radius * radius, Float(1e-12));
+        return result;
+    }
+    Float inverseDistance = inverseSqrt(distance2);
+    Vec3 wi = fromCentre * inverseDistance;
+    Float sinThetaB = std::min(radius * inverseDistance, Float(1));
+    Float cosThetaB = safeSqrt(1 - sinThetaB * sinThetaB);
     Float cosThetaW = dot(w, wi);
     if (twoSided) cosThetaW = std::abs(cosThetaW);
     Float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
-    Float sinThetaO = safeSqrt(1 - cosThetaO * cosThetaO);
-    // The angle theta' = max(0, thetaW - thetaO - thetaB) between p and the
-    // nearest direction of emission.
     Float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     Float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     Float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
     if (cosThetaP <= cosThetaE) return 0;
-
-    Float result = phi * cosThetaP / d2;
+    Float result = phi * cosThetaP / std::max(distance2, Float(1e-12));
     if (n.x != 0 || n.y != 0 || n.z != 0) {
         Float cosThetaI = std::abs(dot(wi, n));
         Float sinThetaI = safeSqrt(1 - cosThetaI * cosThetaI);
@@ -123,6 +134,7 @@ LightBvh::LightBvh(const std::vector<LightBounds> &lights) {
     trail_.assign(lights.size(), 0);
     nodes_.reserve(2 * lights.size());
     build(lights, ids, 0, ids.size(), 0, 0);
+    for (Node &node : nodes_) node.packed = PackedBounds(node.bounds);
 }
 
 uint32_t LightBvh::build(const std::vector<LightBounds> &lights, std::vector<uint32_t> &ids, size_t begin, size_t end,
@@ -156,12 +168,16 @@ uint32_t LightBvh::build(const std::vector<LightBounds> &lights, std::vector<uin
                 int b = std::min(int(kBuckets * ((l.bounds.centroid()[axis] - lo) / extent)), kBuckets - 1);
                 buckets[size_t(b)] = unite(buckets[size_t(b)], l);
             }
+            // Every split's two sides from one sweep each way.
+            std::array<LightBounds, kBuckets> above{};
+            above[kBuckets - 1] = buckets[kBuckets - 1];
+            for (int b = kBuckets - 2; b > 0; --b) above[size_t(b)] = unite(buckets[size_t(b)], above[size_t(b + 1)]);
+            LightBounds below;
             for (int split = 1; split < kBuckets; ++split) {
-                LightBounds below, above;
-                for (int b = 0; b < split; ++b) below = unite(below, buckets[size_t(b)]);
-                for (int b = split; b < kBuckets; ++b) above = unite(above, buckets[size_t(b)]);
-                if (!(below.phi > 0) || !(above.phi > 0)) continue;
-                double cost = groupCost(below, bounds, axis) + groupCost(above, bounds, axis);
+                below = unite(below, buckets[size_t(split - 1)]);
+                const LightBounds &rest = above[size_t(split)];
+                if (!(below.phi > 0) || !(rest.phi > 0)) continue;
+                double cost = groupCost(below, bounds, axis) + groupCost(rest, bounds, axis);
                 if (cost < bestCost) {
                     bestCost = cost;
                     bestAxis = axis;
@@ -206,13 +222,13 @@ bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *ligh
         const Node &node = nodes_[i];
         if (node.leaf) {
             // Below the root, the parent's choice already saw its importance.
-            if (i == 0 && !(node.bounds.importance(p, n) > 0)) return false;
+            if (i == 0 && !(node.packed.importance(p, n) > 0)) return false;
             *light = node.index;
             *pmf = Float(probability);
             return true;
         }
-        double first = nodes_[i + 1].bounds.importance(p, n);
-        double second = nodes_[node.index].bounds.importance(p, n);
+        double first = nodes_[i + 1].packed.importance(p, n);
+        double second = nodes_[node.index].packed.importance(p, n);
         if (!(first + second > 0)) return false;
         double pFirst = first / (first + second);
         if (u < pFirst) {
@@ -236,11 +252,11 @@ Float LightBvh::pmf(const Vec3 &p, const Vec3 &n, uint32_t light) const {
     for (;;) {
         const Node &node = nodes_[i];
         if (node.leaf) {
-            if (i == 0) return node.bounds.importance(p, n) > 0 ? 1 : 0;
+            if (i == 0) return node.packed.importance(p, n) > 0 ? 1 : 0;
             return Float(probability);
         }
-        double first = nodes_[i + 1].bounds.importance(p, n);
-        double second = nodes_[node.index].bounds.importance(p, n);
+        double first = nodes_[i + 1].packed.importance(p, n);
+        double second = nodes_[node.index].packed.importance(p, n);
         if (!(first + second > 0)) return 0;
         bool takeSecond = trail & 1;
         probability *= (takeSecond ? second : first) / (first + second);

@@ -2,10 +2,11 @@
 // (chi2_test.h) over the directions it produces from a reference point, the
 // light BVH's choice probabilities (they sum to 1, sample() picks lights at
 // those rates, and a light that can reach a point is never given 0), and
-// the whole LightSampler (choice times point density) against the density
-// of the directions it returns, which is what the MIS weights rely on.
+// the whole LightSampler (choice times point density) as an unbiased
+// estimator of each emitter's solid angle, with the pdf MIS uses.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <random>
 
 #include "chi2_test.h"
@@ -355,29 +356,56 @@ const char *kLightsScene = R"({"rendermode": "pathtracing",
       {"type": "sphere", "center": [2, 0, 0], "radius": 0.7, "material": {"emission": [3, 3, 3]}},
       {"type": "triangle", "v0": [-1, -1, -2], "v1": [1, -1, -2], "v2": [0, 1, -2], "material": {"emission": [4, 1, 1]}}]}})";
 
-TEST(LightSampler, ChoiceTimesPointDensityMatchesItsDirections) {
+TEST(LightSampler, EstimatesEachEmittersSolidAngle) {
+    // Light sampling is unbiased exactly when, for every emitter, the mean
+    // over samples of 1{the sample lands on it} / pdf is its solid angle:
+    // a wrong choice probability or point density shows as a wrong
+    // estimate. Each sample's pdf must also be what pdf() gives a BSDF ray
+    // hitting the same point (the MIS weights rely on it).
     Scene scene = loadSceneFromString(kLightsScene, "lights.json", ".");
     LightSampler lights(scene);
     ASSERT_EQ(lights.lightCount(), 6u);  // point, rectangle, the sheared light's 2 triangles, sphere, triangle
+    const Vec3 ref(0.1f, 0.05f, 0.02f);
+    // The solid angle of each primitive, by its id.
+    std::map<uint32_t, double> solidAngle;
+    for (uint32_t i = 0; i < scene.triangles.size(); ++i)
+        solidAngle[makePrimitiveId(PrimitiveKind::Triangle, i)] = sphericalTriangleArea(scene.triangles[i], ref);
+    const Sphere &sphere = scene.spheres[0];
+    solidAngle[makePrimitiveId(PrimitiveKind::Sphere, 0)] =
+        2 * 3.14159265358979 * (1 - std::sqrt(1 - double(sphere.radius * sphere.radius) /
+                                                      double(lengthSquared(sphere.center - ref))));
     for (Vec3 n : {Vec3(0), normalize(Vec3(0.2f, 1, 0.1f))}) {
-        Vec3 ref(0.1f, 0.05f, 0.02f);
-        auto sampler = [&](Float u0, Float u1, Float u2) -> std::optional<chi2::DirectionSample> {
+        std::mt19937 rng(17);
+        std::uniform_real_distribution<float> u(0, 1);
+        const int count = 400000;
+        std::map<uint32_t, double> sum, sumSquares;
+        int mismatches = 0, pointLightSamples = 0;
+        for (int k = 0; k < count; ++k) {
             LightSample ls;
-            if (!lights.sample(ref, n, u0, Vec2(u1, u2), &ls) || ls.delta) return std::nullopt;
-            return chi2::DirectionSample{ls.wi, ls.pdf, std::nullopt};
-        };
-        // The density of a direction: the emitter the ray meets first, with
-        // the pdf the path tracer's MIS uses for a BSDF ray hitting it.
-        auto density = [&](const Vec3 &w) -> double {
+            if (!lights.sample(ref, n, u(rng), Vec2(u(rng), u(rng)), &ls)) continue;
+            if (ls.delta) {
+                ++pointLightSamples;
+                continue;
+            }
+            Ray ray{ref, ls.wi};
             Hit hit;
-            Ray ray{ref, w};
-            if (!scene.intersect(ray, kInfinity, &hit)) return 0;
+            ASSERT_TRUE(scene.intersect(ray, kInfinity, &hit)) << "a light sample that misses every emitter";
             SurfaceInteraction si = scene.interaction(ray, hit);
-            if (dot(si.geometricNormal, w) >= 0) return 0;  // the back of a one-sided emitter
-            return lights.pdf(ref, n, hit.primitive, si.p, si.geometricNormal);
-        };
-        chi2::Result r = chi2::test(chi2::Frame(), sampler, density, {}, chi2Options(1000000));
-        expectPasses(r);
+            Float pdf = lights.pdf(ref, n, hit.primitive, si.p, si.geometricNormal);
+            if (!(std::abs(pdf - ls.pdf) <= 1e-3f * ls.pdf)) ++mismatches;
+            double x = 1 / double(ls.pdf);
+            sum[hit.primitive] += x;
+            sumSquares[hit.primitive] += x * x;
+        }
+        EXPECT_LT(mismatches, count / 1000) << "sample pdf and MIS pdf disagree";
+        double pointShare = double(pointLightSamples) / count;
+        EXPECT_NEAR(pointShare, lights.selectionProbability(ref, n, 0), 0.005);
+        for (const auto &[id, omega] : solidAngle) {
+            double mean = sum[id] / count;
+            double variance = std::max(sumSquares[id] / count - mean * mean, 0.0);
+            double sigma = std::sqrt(variance / count);
+            EXPECT_NEAR(mean, omega, 5 * sigma + 1e-3 * omega) << "primitive " << id << (n.x == 0 ? " (no normal)" : "");
+        }
     }
 }
 

@@ -25,12 +25,6 @@ struct LightBounds {
     Float cosThetaE = 1;
     bool twoSided = false;
 
-    // Conty Estevez and Kulla 2018, section 4.1: power over squared
-    // distance times the smallest angle any point of the box may make with
-    // the emission cone, toward p; with the surface normal n at p (a zero n
-    // for surfaces that transmit) times the best cosine there too. Zero
-    // only where no light in the box can reach p.
-    Float importance(const Vec3 &p, const Vec3 &n) const;
 };
 
 // The bounds of two groups together (the cone union of pbrt-v4 3.9.3).
@@ -52,8 +46,22 @@ public:
     int depth() const { return depth_; }
 
 private:
+    // A node's bounds as importance() reads them: the box as its bounding
+    // sphere, and the sines it would otherwise recompute at every visit.
+    struct PackedBounds {
+        Vec3 centre;
+        Float radius = 0;
+        Vec3 w;
+        Float phi = 0;
+        Float cosThetaO = 1, sinThetaO = 0, cosThetaE = 1;
+        bool twoSided = false;
+        explicit PackedBounds(const LightBounds &b);
+        PackedBounds() = default;
+        Float importance(const Vec3 &p, const Vec3 &n) const;
+    };
     struct Node {
-        LightBounds bounds;
+        LightBounds bounds;  // while building
+        PackedBounds packed;
         uint32_t index = 0;  // leaf: the light; interior: the second child (the first follows the node)
         bool leaf = false;
     };
