@@ -20,6 +20,7 @@ set(RT_TEST_SOURCES
   unit/test_mesh_scene.cpp
   unit/test_pathtracing.cpp
   unit/test_light_sampling.cpp
+  unit/test_bsdf_sampling.cpp
 )
 
 add_executable(raytracer_tests ${RT_TEST_SOURCES})

@@ -14,6 +14,17 @@ Float distribution(Float cosThetaH, Float alpha) {
     return a2 / (kPi * d * d);
 }
 
+// Walter et al. 2007, eq. 33 with cos^2 = z^2 / |h|^2, tan^2 = (x^2 + y^2) / z^2:
+// D = alpha^2 |h|^4 / (pi (alpha^2 z^2 + x^2 + y^2)^2). Near the normal, where
+// a sharp lobe lives, 1 - cos^2 would cancel in float; x^2 + y^2 does not.
+Float distribution(const Vec3 &h, Float alpha) {
+    if (h.z <= 0) return 0;
+    Float a2 = alpha * alpha;
+    Float length2 = lengthSquared(h);
+    Float d = a2 * h.z * h.z + h.x * h.x + h.y * h.y;
+    return a2 * length2 * length2 / (kPi * d * d);
+}
+
 Float smithG1(Float cosTheta, Float alpha) {
     cosTheta = std::abs(cosTheta);
     if (cosTheta >= 1) return 1;
@@ -53,7 +64,7 @@ Color schlick(const Color &f0, Float f90, Float cosine) {
 
 SurfaceBsdf::SurfaceBsdf(const Material &material, const Color &albedo, const Vec3 &shadingNormal, const Vec3 &wo,
                          bool entering)
-    : m_(&material), albedo_(albedo), wo_(wo), entering_(entering) {
+    : m_(&material), albedo_(albedo), wo_(wo) {
     n_ = faceForward(shadingNormal, wo);
     coordinateSystem(n_, &t_, &b_);
     Float r = material.effectiveRoughness();
@@ -66,7 +77,13 @@ SurfaceBsdf::SurfaceBsdf(const Material &material, const Color &albedo, const Ve
     Float opacity = material.opacity;
     passProbability_ = 1 - opacity;
     if (material.isRefractive || material.hasSubsurface()) {
-        dielectricProbability_ = opacity;
+        eta_ = entering ? material.refractiveIndex : 1 / material.refractiveIndex;
+        // An index-matched boundary (eta = 1) refracts straight through
+        // whatever its roughness: the smooth case is then exact.
+        if (material.hasRoughBoundary() && eta_ != 1)
+            roughDielectricProbability_ = opacity;
+        else
+            dielectricProbability_ = opacity;
         return;
     }
     Float mirror = material.isReflective ? material.reflectivity : 0;
@@ -93,8 +110,7 @@ Color SurfaceBsdf::evalRough(const Vec3 &wi, Float *pdf) const {
     Float pdfSpecular = 0;
     if (diffuseShare_ < 1) {
         Vec3 h = normalize(wi + wo_);
-        Float cosH = dot(n_, h);
-        Float d = ggx::distribution(cosH, alpha_);
+        Float d = ggx::distribution(toLocal(wi + wo_), alpha_);
         Float g1o = ggx::smithG1(cosO, alpha_);
         Float g = ggx::smithG1(cosI, alpha_) * g1o;
         // Schlick on wi . h (SCENE_FORMAT.md; Mitsuba's principled).
@@ -107,15 +123,91 @@ Color SurfaceBsdf::evalRough(const Vec3 &wi, Float *pdf) const {
     return f * (roughWeight * cosI);
 }
 
+Color SurfaceBsdf::evalRoughDielectric(const Vec3 &wi, Float *pdf) const {
+    *pdf = 0;
+    Float cosO = dot(n_, wo_), cosI = dot(n_, wi);
+    if (cosO <= 0 || cosI == 0) return Color(0);
+    bool reflection = cosI > 0;
+    // Walter et al. 2007, eqs. 13 and 16: the half vector of a reflection,
+    // and the generalised one of a refraction, turned to the normal's side.
+    Vec3 h = reflection ? wi + wo_ : wo_ + wi * eta_;
+    Float h2 = lengthSquared(h);
+    if (!(h2 > 0)) return Color(0);
+    h = faceForward(h, n_);
+    Float d = ggx::distribution(toLocal(h), alpha_);
+    h = h / std::sqrt(h2);
+    Float cosHO = dot(wo_, h), cosHI = dot(wi, h);
+    // A microfacet is seen from one side only (Walter et al. 2007, the chi+
+    // of eq. 23): wo and wi must lie on the sides their cosines say.
+    if (cosHO <= 0 || cosHI * cosI <= 0) return Color(0);
+    Float g1o = ggx::smithG1(cosO, alpha_);
+    Float g = g1o * ggx::smithG1(cosI, alpha_);
+    Float fresnel = fresnelDielectric(cosHO, eta_);
+    // Heitz 2018, eq. 2: density of visible normals D_wo(h) = G1(wo) (wo.h) D(h) / (n.wo).
+    Float pdfHalf = g1o * cosHO * d / cosO;
+    Float weight = roughDielectricProbability_;
+    if (reflection) {
+        // Walter et al. 2007, eq. 14: |dh/dwi| = 1 / (4 |wi.h|).
+        *pdf = weight * fresnel * pdfHalf / (4 * cosHI);
+        // Walter et al. 2007, eq. 20: f_r = F G D / (4 |n.wi| |n.wo|), times |n.wi|.
+        return Color(weight * fresnel * d * g / (4 * cosO));
+    }
+    Float denominator = cosHO + eta_ * cosHI;
+    Float denominator2 = denominator * denominator;
+    // Walter et al. 2007, eq. 17: |dh/dwi| = eta^2 |wi.h| / (wo.h + eta wi.h)^2.
+    *pdf = weight * (1 - fresnel) * pdfHalf * eta_ * eta_ * std::abs(cosHI) / denominator2;
+    // Walter et al. 2007, eq. 21, times |n.wi| and the radiance scale 1/eta^2
+    // (Veach 1997, section 5.2; Mitsuba's roughdielectric in radiance mode).
+    Float f = (1 - fresnel) * d * g * cosHO * std::abs(cosHI) / (cosO * denominator2);
+    return m_->transmissionFilter * (weight * f);
+}
+
 Color SurfaceBsdf::eval(const Vec3 &wi) const {
     Float unused;
+    if (roughDielectricProbability_ > 0) return evalRoughDielectric(wi, &unused);
     return evalRough(wi, &unused);
 }
 
 Float SurfaceBsdf::pdf(const Vec3 &wi) const {
     Float p;
-    evalRough(wi, &p);
+    if (roughDielectricProbability_ > 0)
+        evalRoughDielectric(wi, &p);
+    else
+        evalRough(wi, &p);
     return p;
+}
+
+Vec3 SurfaceBsdf::sampleHalfVector(Float u1, Float u2) const {
+    Vec3 h = sampleVisibleNormal(toLocal(wo_), alpha_, u1, u2);
+    return t_ * h.x + b_ * h.y + n_ * h.z;
+}
+
+bool SurfaceBsdf::sampleRoughDielectric(Float u, Float u1, Float u2, BsdfSample *out) const {
+    if (dot(n_, wo_) <= 0) return false;
+    Vec3 h = sampleHalfVector(u1, u2);
+    Float cosHO = dot(wo_, h);
+    if (cosHO <= 0) return false;
+    // Reflect or refract about the microfacet with its Fresnel probability
+    // (Walter et al. 2007, section 5.3); F = 1 under total internal reflection.
+    Float fresnel = fresnelDielectric(cosHO, eta_);
+    Vec3 wi;
+    bool reflection = u < fresnel;
+    if (reflection)
+        wi = reflect(-wo_, h);
+    else if (!refract(-wo_, h, eta_, &wi))
+        return false;
+    // A microfacet reflection below the surface (or a refraction above it)
+    // carries no energy (G1(wi) = 0): reject it, so that the density of the
+    // directions returned is exactly pdf().
+    if ((dot(n_, wi) > 0) != reflection) return false;
+    Float p;
+    Color f = evalRoughDielectric(wi, &p);
+    if (!(p > 0)) return false;
+    out->wi = wi;
+    out->pdf = p;
+    out->weight = f / p;
+    out->delta = false;
+    return true;
 }
 
 bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
@@ -139,7 +231,7 @@ bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
     u0 -= mirrorProbability_;
     if (u0 < dielectricProbability_) {
         // Smooth dielectric, exact Fresnel (pbrt-v4 9.5.1), ext_ior 1.
-        Float eta = entering_ ? m.refractiveIndex : 1 / m.refractiveIndex;
+        Float eta = eta_;
         Float fresnel = fresnelDielectric(dot(wo_, n_), eta);
         Float u = u0 / dielectricProbability_;
         Vec3 transmitted;
@@ -158,6 +250,9 @@ bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
         return true;
     }
     u0 -= dielectricProbability_;
+    if (u0 < roughDielectricProbability_)
+        return sampleRoughDielectric(std::min(u0 / roughDielectricProbability_, Float(1)), u1, u2, out);
+    u0 -= roughDielectricProbability_;
     if (roughProbability_ <= 0) return false;
     Float u = std::min(u0 / roughProbability_, Float(1));
     Vec3 wi;
@@ -170,10 +265,7 @@ bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
         Float z = std::sqrt(std::max(Float(0), 1 - x * x - y * y));
         wi = t_ * x + b_ * y + n_ * z;
     } else {
-        Vec3 woLocal(dot(wo_, t_), dot(wo_, b_), cosO);
-        Vec3 h = sampleVisibleNormal(woLocal, alpha_, u1, u2);
-        Vec3 hWorld = t_ * h.x + b_ * h.y + n_ * h.z;
-        wi = reflect(-wo_, hWorld);
+        wi = reflect(-wo_, sampleHalfVector(u1, u2));
     }
     Float p;
     Color f = evalRough(wi, &p);

@@ -230,7 +230,7 @@ inline std::vector<double> integrateBins(const Frame &frame, const Density &pdf,
             bins[k] = detail::integrateCell(frame, pdf, c, tolerance, 1);
             for (int forced = 3; observed && forced <= 7; forced += 2) {
                 double seen = (*observed)[k];
-                if (seen <= bins[k] * n + 4 * std::sqrt(seen) + 5) break;
+                if (seen <= bins[k] * n + 2 * std::sqrt(seen) + 3) break;
                 bins[k] = detail::integrateCell(frame, pdf, c, tolerance, forced);
             }
         }

@@ -1,6 +1,7 @@
 // The physically based material model of SCENE_FORMAT.md ("pathtracing") at
 // one surface point: Lambert + GGX microfacet with Schlick Fresnel, a
-// perfect mirror part, a smooth dielectric, and an opacity pass-through.
+// perfect mirror part, a smooth or rough (GGX) dielectric, and an opacity
+// pass-through.
 // Nori's interface: eval / pdf / sample, all in world space.
 #pragma once
 
@@ -19,6 +20,8 @@ struct BsdfSample {
 // against the unit normal n; alpha = roughness^2 (floored at 1e-3 as Mitsuba).
 namespace ggx {
 Float distribution(Float cosThetaH, Float alpha);
+// The same of a half vector h in the local frame (z = normal), of any length.
+Float distribution(const Vec3 &h, Float alpha);
 // Smith masking G1 of the separable form (Walter et al. 2007).
 Float smithG1(Float cosTheta, Float alpha);
 }  // namespace ggx
@@ -31,28 +34,41 @@ public:
     SurfaceBsdf(const Material &material, const Color &albedo, const Vec3 &shadingNormal, const Vec3 &wo,
                 bool entering);
 
-    // f(wo, wi) |n . wi| of the non-delta lobes.
+    // f(wo, wi) |n . wi| of the non-delta lobes; wi may lie on either side
+    // (a rough dielectric transmits).
     Color eval(const Vec3 &wi) const;
     // Solid-angle pdf with which sample() returns wi through a non-delta lobe.
     Float pdf(const Vec3 &wi) const;
     // u0 picks the lobe, (u1, u2) the direction. False when nothing is sampled.
     bool sample(Float u0, Float u1, Float u2, BsdfSample *out) const;
     // Whether light sampling can help (some non-delta lobe has weight).
-    bool hasSmoothLobes() const { return roughProbability_ > 0; }
+    bool hasSmoothLobes() const { return roughProbability_ > 0 || roughDielectricProbability_ > 0; }
+    // Whether eval() can be non-zero for wi on the far side of the surface
+    // (a rough dielectric): light sampling must not cull those directions.
+    bool hasSmoothTransmission() const { return roughDielectricProbability_ > 0; }
 
 private:
     Color evalRough(const Vec3 &wi, Float *pdf) const;
+    // Walter et al. 2007 rough dielectric: f |n . wi| and sample()'s pdf.
+    Color evalRoughDielectric(const Vec3 &wi, Float *pdf) const;
+    bool sampleRoughDielectric(Float u, Float u1, Float u2, BsdfSample *out) const;
+    // The visible-normal half vector for (u1, u2), in world space.
+    Vec3 sampleHalfVector(Float u1, Float u2) const;
+    Vec3 toLocal(const Vec3 &v) const { return {dot(v, t_), dot(v, b_), dot(v, n_)}; }
 
     const Material *m_;
     Color albedo_;
     Vec3 n_, t_, b_, wo_;
-    bool entering_;
+    // n_transmitted / n_incident for light arriving along wo (dielectrics).
+    Float eta_ = 1;
     Float alpha_;
     Color f0_;
     Float f90_;
-    // Lobe probabilities: pass-through, mirror, dielectric, rough (diffuse +
-    // specular; the split inside the rough part is diffuseShare_).
-    Float passProbability_ = 0, mirrorProbability_ = 0, dielectricProbability_ = 0, roughProbability_ = 0;
+    // Lobe probabilities: pass-through, mirror, smooth dielectric, rough
+    // dielectric, rough (diffuse + specular; the split inside the rough part
+    // is diffuseShare_).
+    Float passProbability_ = 0, mirrorProbability_ = 0, dielectricProbability_ = 0;
+    Float roughDielectricProbability_ = 0, roughProbability_ = 0;
     Float diffuseShare_ = 1;
 };
 

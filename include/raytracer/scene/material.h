@@ -39,6 +39,10 @@ struct Material {
     bool isEmissive() const { return !isBlack(emission); }
     // sigma_s > 0: a dielectric boundary around a scattering medium.
     bool hasSubsurface() const { return maxComponent(sigmaS) > 0; }
+    // A refractive or subsurface boundary is smooth unless a roughness is
+    // given explicitly (the Blinn-Phong default does not apply to it):
+    // r > 0 makes it a rough GGX dielectric (SCENE_FORMAT.md).
+    bool hasRoughBoundary() const { return (isRefractive || hasSubsurface()) && roughness > 0; }
 };
 
 }  // namespace rt
