@@ -66,6 +66,7 @@ set(RT_IO_SOURCES
 )
 set(RT_RENDER_SOURCES
   src/render/sampler.cpp
+  src/render/zsobol_sampler.cpp
   src/render/tonemap.cpp
   src/render/integrator.cpp
   src/render/binary_integrator.cpp

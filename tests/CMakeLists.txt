@@ -19,6 +19,8 @@ set(RT_TEST_SOURCES
   unit/test_bvh.cpp
   unit/test_mesh_scene.cpp
   unit/test_pathtracing.cpp
+  unit/test_sampler.cpp
+  unit/test_adaptive.cpp
   unit/test_light_sampling.cpp
   unit/test_bsdf_sampling.cpp
 )

@@ -1,6 +1,7 @@
 #include "raytracer/cli/options.h"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -17,6 +18,16 @@ const char *usageText() {
            "options:\n"
            "  --threads N    worker threads (default: all hardware threads)\n"
            "  --seed S       random seed; the image depends only on scene, samples and seed\n"
+           "  --sampler K    where the sample points come from: zsobol (scrambled Sobol points for\n"
+           "                 every draw of a path, pixels in Morton order; the default in pathtracing\n"
+           "                 mode) or stratified (jittered pixel positions, independent random\n"
+           "                 numbers; the default otherwise)\n"
+           "  --noise-threshold E\n"
+           "                 adaptive sampling: a pixel stops (at 16, 32, 48... samples) once the\n"
+           "                 estimated relative error of its mean and its neighbours' is below E;\n"
+           "                 SAMPLES is then the most a pixel takes (e.g. E = 0.01)\n"
+           "  --time SECONDS render whole passes while the next one fits in SECONDS; SAMPLES is the\n"
+           "                 most a pixel takes (default with --time: 1048576)\n"
            "  --ascii        write PPM as ASCII P3 instead of binary P6\n"
            "  --quiet        no progress or summary on stderr\n"
            "  --timings      also report the milliseconds spent loading, building the BVH, rendering and writing\n"
@@ -36,6 +47,23 @@ long long parseInteger(const std::string &text, const std::string &what, long lo
         throw InputError(what + " must be between " + std::to_string(lo) + " and " + std::to_string(hi) +
                          ", got " + text);
     return (long long)v;
+}
+
+double parsePositiveNumber(const std::string &text, const std::string &what, bool zeroAllowed) {
+    const std::string expected = what + " must be a " + (zeroAllowed ? "number >= 0" : "number > 0");
+    errno = 0;
+    char *end = nullptr;
+    double v = text.empty() ? 0 : std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
+        throw InputError(expected + ", got \"" + text + "\"");
+    if (v < 0 || (v == 0 && !zeroAllowed)) throw InputError(expected + ", got " + text);
+    return v;
+}
+
+SamplerKind parseSampler(const std::string &text) {
+    if (text == "zsobol") return SamplerKind::ZSobol;
+    if (text == "stratified") return SamplerKind::Stratified;
+    throw InputError("--sampler must be zsobol or stratified, got \"" + text + "\"");
 }
 
 }  // namespace
@@ -58,6 +86,14 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
         else if (a.rfind("--threads=", 0) == 0) cl.threads = int(parseInteger(a.substr(10), "--threads", 1, 1024));
         else if (a == "--seed") cl.seed = uint64_t(parseInteger(value("--seed"), "--seed", 0, (1LL << 62)));
         else if (a.rfind("--seed=", 0) == 0) cl.seed = uint64_t(parseInteger(a.substr(7), "--seed", 0, (1LL << 62)));
+        else if (a == "--sampler") cl.sampler = parseSampler(value("--sampler"));
+        else if (a.rfind("--sampler=", 0) == 0) cl.sampler = parseSampler(a.substr(10));
+        else if (a == "--noise-threshold")
+            cl.noiseThreshold = parsePositiveNumber(value("--noise-threshold"), "--noise-threshold", true);
+        else if (a.rfind("--noise-threshold=", 0) == 0)
+            cl.noiseThreshold = parsePositiveNumber(a.substr(18), "--noise-threshold", true);
+        else if (a == "--time") cl.timeBudgetSeconds = parsePositiveNumber(value("--time"), "--time", false);
+        else if (a.rfind("--time=", 0) == 0) cl.timeBudgetSeconds = parsePositiveNumber(a.substr(7), "--time", false);
         else if (a.size() > 1 && a[0] == '-') throw InputError("unknown option \"" + a + "\" (see --help)");
         else positional.push_back(a);
     }
@@ -66,6 +102,7 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
     if (positional.size() > 3) throw InputError("too many arguments: \"" + positional[3] + "\" (see --help)");
     cl.scenePath = positional[0];
     if (positional.size() >= 2) cl.samples = int(parseInteger(positional[1], "SAMPLES", 1, 1 << 20));
+    else if (cl.timeBudgetSeconds > 0) cl.samples = 1 << 20;
     std::string output = positional.size() >= 3 ? positional[2] : std::filesystem::path(cl.scenePath).stem().string();
     if (output.empty()) throw InputError("OUTPUT must not be empty");
     std::filesystem::path outputPath(output);

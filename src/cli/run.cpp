@@ -89,6 +89,28 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// "64 spp"; with adaptive sampling the mean and the most any pixel took;
+// with a time budget the spp reached and in how many passes.
+std::string describeSamples(const CommandLine &cl, const RenderStatistics &stats) {
+    char buffer[160];
+    const bool adaptive = cl.noiseThreshold > 0, timed = cl.timeBudgetSeconds > 0;
+    if (!adaptive && !timed) {
+        std::snprintf(buffer, sizeof(buffer), "%d spp", cl.samples);
+    } else if (!adaptive) {
+        std::snprintf(buffer, sizeof(buffer), "%d spp in %d passes (time budget %g s)", stats.maxSamplesPerPixel,
+                      stats.passes, cl.timeBudgetSeconds);
+    } else if (!timed) {
+        std::snprintf(buffer, sizeof(buffer), "%.1f spp mean (at most %d, noise threshold %g)",
+                      stats.meanSamplesPerPixel, stats.maxSamplesPerPixel, cl.noiseThreshold);
+    } else {
+        std::snprintf(buffer, sizeof(buffer),
+                      "%.1f spp mean, at most %d in %d passes (noise threshold %g, time budget %g s)",
+                      stats.meanSamplesPerPixel, stats.maxSamplesPerPixel, stats.passes, cl.noiseThreshold,
+                      cl.timeBudgetSeconds);
+    }
+    return buffer;
+}
+
 int render(const CommandLine &cl) {
     auto loadStart = std::chrono::steady_clock::now();
     Scene scene = loadScene(cl.scenePath);
@@ -101,6 +123,9 @@ int render(const CommandLine &cl) {
     options.samplesPerPixel = cl.samples;
     options.threads = cl.threads;
     options.seed = cl.seed;
+    options.sampler = cl.sampler;
+    options.noiseThreshold = cl.noiseThreshold;
+    options.timeBudgetSeconds = cl.timeBudgetSeconds;
     bool showProgress = !cl.quiet && ::isatty(STDERR_FILENO);
     auto start = std::chrono::steady_clock::now();
     if (showProgress) {
@@ -131,9 +156,10 @@ int render(const CommandLine &cl) {
     double total = secondsSince(start);
     if (!cl.quiet) {
         std::string bad = ", " + std::to_string(stats.badSamples) + " NaN/Inf samples dropped";
-        std::fprintf(stderr, "raytracer: wrote %s: %dx%d, %d spp, %d threads, %.2f s, %.1f Mrays/s%s\n",
-                     cl.outputPath.c_str(), scene.camera.width(), scene.camera.height(), cl.samples, stats.threads,
-                     total, stats.seconds > 0 ? double(stats.rays) / stats.seconds * 1e-6 : 0.0, bad.c_str());
+        std::fprintf(stderr, "raytracer: wrote %s: %dx%d, %s, %d threads, %.2f s, %.1f Mrays/s%s\n",
+                     cl.outputPath.c_str(), scene.camera.width(), scene.camera.height(),
+                     describeSamples(cl, stats).c_str(), stats.threads, total,
+                     stats.seconds > 0 ? double(stats.rays) / stats.seconds * 1e-6 : 0.0, bad.c_str());
     }
     if (cl.timings) {
         std::fprintf(stderr,

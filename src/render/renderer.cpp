@@ -1,6 +1,9 @@
 #include "raytracer/render/renderer.h"
 
 #include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -27,6 +30,30 @@ struct TileCounts {
     uint64_t rays = 0, bad = 0;
 };
 
+// What a pixel has gathered so far. The odd-numbered samples are summed
+// apart too: adaptive sampling compares the two interleaved halves.
+struct PixelAccumulator {
+    Color sum{0}, oddSum{0};
+    int samples = 0;
+    Float error = 0;  // the last estimate of the relative error
+    bool done = false;
+};
+
+// Relative error of a pixel's mean from its two interleaved halves (Dammertz
+// et al. 2010, "A Hierarchical Automatic Stopping Condition for Monte Carlo
+// Global Illumination"; Cycles' adaptive sampling): with A and
+// B the means of the even and odd samples, |A - B| / 2 estimates the
+// standard error of the whole mean, here over the sum of the channels. The
+// floor keeps black pixels from dividing by zero.
+Float relativeError(const PixelAccumulator &p) {
+    const int odd = p.samples / 2, even = p.samples - odd;
+    if (odd == 0) return kInfinity;
+    Color a = (p.sum - p.oddSum) / Float(even), b = p.oddSum / Float(odd);
+    Color difference(std::abs(a.x - b.x), std::abs(a.y - b.y), std::abs(a.z - b.z));
+    Color mean = p.sum / Float(p.samples);
+    return (difference.x + difference.y + difference.z) / (2 * (Float(1e-3) + mean.x + mean.y + mean.z));
+}
+
 // Renders tiles in 4x2 pixel blocks: the camera rays of a block (and their
 // shadow rays) stay coherent enough to be traced together. Lane k of a
 // block at (x, y) is pixel (x + k % 4, y + k / 4).
@@ -38,59 +65,113 @@ public:
           camera_(scene.camera),
           seed_(options.seed),
           spp_(std::max(options.samplesPerPixel, 1)),
+          noiseThreshold_(Float(options.noiseThreshold)),
           pattern_(spp_),
+          progressive_(options.noiseThreshold > 0 || options.timeBudgetSeconds > 0),
           thinLens_(camera_.isThinLens()),
-          hashPixels_(pattern_.usesPixelHash()) {}
+          hashPixels_(pattern_.usesPixelHash() || progressive_) {
+        SamplerKind kind = options.sampler;
+        if (kind == SamplerKind::Automatic)
+            kind = scene.settings.mode == RenderMode::PathTracing ? SamplerKind::ZSobol : SamplerKind::Stratified;
+        if (kind == SamplerKind::ZSobol)
+            sobol_ = std::make_unique<ZSobolSampler>(camera_.width(), camera_.height(), spp_, seed_);
+    }
 
-    // Mean radiance of each pixel of the tile into rgb (3 floats a pixel,
-    // rows of the tile's width).
-    void render(const Tile &tile, float *rgb, TileCounts *counts) const {
-        for (int y = tile.y0; y < tile.y1; y += 2)
-            for (int x = tile.x0; x < tile.x1; x += 4) renderBlock(tile, x, y, rgb, counts);
+    bool adaptive() const { return noiseThreshold_ > 0; }
+
+    // Takes samples [first, last) of every pixel of the tile that has not
+    // stopped, into `pixels` (one per pixel of the tile, rows of the tile's
+    // width). With adaptive sampling it decides at every checkpoint of
+    // nextCheckpoint() from kFirstAdaptiveCheckpoint on within (first, last].
+    void render(const Tile &tile, int first, int last, PixelAccumulator *pixels, TileCounts *counts) const {
+        for (int s = first; s < last;) {
+            int end = last;
+            if (adaptive()) end = std::min(last, std::max(nextCheckpoint(s, spp_), kFirstAdaptiveCheckpoint));
+            for (int y = tile.y0; y < tile.y1; y += 2)
+                for (int x = tile.x0; x < tile.x1; x += 4) renderBlock(tile, x, y, s, end, pixels, counts);
+            if (adaptive() && end >= kFirstAdaptiveCheckpoint && end < spp_) stopConverged(tile, pixels);
+            s = end;
+        }
     }
 
 private:
-    void renderBlock(const Tile &tile, int x, int y, float *rgb, TileCounts *counts) const {
+    void renderBlock(const Tile &tile, int x, int y, int first, int last, PixelAccumulator *pixels,
+                     TileCounts *counts) const {
+        const size_t tileWidth = size_t(tile.x1 - tile.x0);
         uint32_t active = 0;
         uint64_t pixelHash[kRayBatch], pixelIndex[kRayBatch];
-        Color sum[kRayBatch];
+        PixelAccumulator *accumulator[kRayBatch];
         for (int k = 0; k < kRayBatch; ++k) {
             int px = x + k % 4, py = y + k / 4;
             if (px >= tile.x1 || py >= tile.y1) continue;
+            accumulator[k] = &pixels[size_t(py - tile.y0) * tileWidth + size_t(px - tile.x0)];
+            if (accumulator[k]->done) continue;
             active |= 1u << k;
             pixelIndex[k] = uint64_t(py) * uint64_t(camera_.width()) + uint64_t(px);
             pixelHash[k] = hashPixels_ ? mix64(seed_ ^ mix64(pixelIndex[k] + 1)) : 0;
-            sum[k] = Color(0);
         }
-        for (int s = 0; s < spp_; ++s) {
+        for (int s = first; s < last; ++s) {
             SampleContext contexts[kRayBatch];
             Ray cameraRays[kRayBatch];
             Color values[kRayBatch];
             for (uint32_t m = active; m; m &= m - 1) {
                 int k = countTrailingZeros(m);
-                SampleContext &context = contexts[k];
-                context = SampleContext(seed_, pixelIndex[k], uint64_t(s));
-                Vec2 offset(Float(0.5), Float(0.5));  // one sample: the pixel centre
-                if (spp_ > 1) offset = pattern_.position(s, pixelHash[k], context.rng());
-                // A pinhole has no lens to sample (and its streams stay shorter).
-                Vec2 lens(Float(0.5), Float(0.5));
-                if (thinLens_) lens = Vec2(context.rng().uniform(), context.rng().uniform());
-                cameraRays[k] = camera_.generateRay(Float(x + k % 4) + offset.x, Float(y + k / 4) + offset.y, lens);
+                int px = x + k % 4, py = y + k / 4;
+                Vec2 offset(Float(0.5), Float(0.5)), lens(Float(0.5), Float(0.5));
+                cameraSample(px, py, s, pixelIndex[k], pixelHash[k], &contexts[k], &offset, &lens);
+                cameraRays[k] = camera_.generateRay(Float(px) + offset.x, Float(py) + offset.y, lens);
             }
             integrator_.radianceBatch(scene_, cameraRays, active, contexts, values);
             for (uint32_t m = active; m; m &= m - 1) {
                 int k = countTrailingZeros(m);
                 counts->rays += contexts[k].rays;
-                if (isFinite(values[k])) sum[k] += values[k];
-                else ++counts->bad;
+                if (isFinite(values[k])) {
+                    accumulator[k]->sum += values[k];
+                    if (s & 1) accumulator[k]->oddSum += values[k];
+                } else {
+                    ++counts->bad;
+                }
             }
         }
-        const size_t tileWidth = size_t(tile.x1 - tile.x0);
-        for (uint32_t m = active; m; m &= m - 1) {
-            int k = countTrailingZeros(m);
-            Color mean = sum[k] / Float(spp_);
-            float *out = &rgb[(size_t(y + k / 4 - tile.y0) * tileWidth + size_t(x + k % 4 - tile.x0)) * 3];
-            for (int c = 0; c < 3; ++c) out[c] = float(mean[c]);
+        for (uint32_t m = active; m; m &= m - 1) accumulator[countTrailingZeros(m)]->samples += last - first;
+    }
+
+    // The sample's context, and where in the pixel and on the lens its
+    // camera ray starts. One sample in all goes through the pixel centre.
+    void cameraSample(int px, int py, int s, uint64_t pixelIndex, uint64_t pixelHash, SampleContext *context,
+                      Vec2 *offset, Vec2 *lens) const {
+        if (sobol_) {
+            *context = SampleContext(*sobol_, sobol_->sampleKey(px, py, s), seed_, pixelIndex, uint64_t(s));
+            Vec2 position = context->get2D();
+            if (spp_ > 1) *offset = position;
+            if (thinLens_) *lens = context->get2D();
+            return;
+        }
+        *context = SampleContext(seed_, pixelIndex, uint64_t(s));
+        if (progressive_) *offset = PixelSamplePattern::progressivePosition(s, pixelHash);
+        else if (spp_ > 1) *offset = pattern_.position(s, pixelHash, context->rng());
+        // A pinhole has no lens to sample (and its streams stay shorter).
+        if (thinLens_) *lens = Vec2(context->rng().uniform(), context->rng().uniform());
+    }
+
+    // Stops the pixels of the tile whose error, and that of every pixel of
+    // their 3x3 neighbourhood within the tile, is below the threshold: a
+    // pixel whose few samples happened to agree is kept going by noisier
+    // neighbours. Reads only the tile, so the thread count never matters.
+    void stopConverged(const Tile &tile, PixelAccumulator *pixels) const {
+        const int width = tile.x1 - tile.x0, height = tile.y1 - tile.y0;
+        for (int i = 0; i < width * height; ++i)
+            if (!pixels[i].done) pixels[i].error = relativeError(pixels[i]);
+        for (int y = 0; y < height; ++y) {
+            for (int x = 0; x < width; ++x) {
+                PixelAccumulator &p = pixels[y * width + x];
+                if (p.done) continue;
+                Float worst = 0;
+                for (int ny = std::max(y - 1, 0); ny <= std::min(y + 1, height - 1); ++ny)
+                    for (int nx = std::max(x - 1, 0); nx <= std::min(x + 1, width - 1); ++nx)
+                        worst = std::max(worst, pixels[ny * width + nx].error);
+                p.done = worst < noiseThreshold_;
+            }
         }
     }
 
@@ -99,67 +180,176 @@ private:
     const Camera &camera_;
     uint64_t seed_;
     int spp_;
+    Float noiseThreshold_;
     PixelSamplePattern pattern_;
+    std::unique_ptr<ZSobolSampler> sobol_;
+    bool progressive_;  // the number of samples a pixel takes is not known up front
     bool thinLens_, hashPixels_;
 };
 
+// Runs work() on threadCount threads, the calling one among them. With
+// `report`, a helper thread works in the calling thread's place while the
+// calling thread calls report() about every 100 ms, and once at the end.
+void runWorkers(int threadCount, const std::function<void()> &work, const std::function<void()> &report) {
+    std::vector<std::thread> pool;
+    for (int i = 1; i < threadCount; ++i) pool.emplace_back(work);
+    if (report) {
+        std::mutex mutex;
+        std::condition_variable finished;
+        bool done = false;
+        std::thread helper([&]() {
+            work();
+            for (std::thread &t : pool) t.join();
+            std::lock_guard<std::mutex> lock(mutex);
+            done = true;
+            finished.notify_one();
+        });
+        std::unique_lock<std::mutex> lock(mutex);
+        while (!done) {
+            report();
+            finished.wait_for(lock, std::chrono::milliseconds(100), [&]() { return done; });
+        }
+        lock.unlock();
+        helper.join();
+        report();
+        return;
+    }
+    work();
+    for (std::thread &t : pool) t.join();
+}
+
 }  // namespace
+
+int nextCheckpoint(int samples, int maxSamples) {
+    int next;
+    if (samples < 16) {
+        next = 1;
+        while (next <= samples) next *= 2;
+    } else {
+        int step = 16;
+        while (step * 32 <= samples) step *= 2;
+        next = (samples / step + 1) * step;
+    }
+    return std::min(next, maxSamples);
+}
 
 void renderTiles(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
                  const TileSink &sink, RenderStatistics *statistics) {
     const int tileSize = std::max(options.tileSize, 1);
-    std::vector<Tile> tiles = makeTiles(scene.camera.width(), scene.camera.height(), tileSize);
+    const Camera &camera = scene.camera;
+    std::vector<Tile> tiles = makeTiles(camera.width(), camera.height(), tileSize);
     const TileRenderer renderer(scene, integrator, options);
+    const int spp = std::max(options.samplesPerPixel, 1);
+    const bool timed = options.timeBudgetSeconds > 0;
 
     int threadCount = options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency());
     threadCount = std::max(1, std::min(threadCount, int(tiles.size())));
 
     std::atomic<size_t> nextTile{0};
     std::atomic<size_t> tilesDone{0};
-    std::atomic<uint64_t> totalRays{0};
-    std::atomic<uint64_t> totalBad{0};
+    std::atomic<uint64_t> totalRays{0}, totalBad{0}, totalSamples{0};
+    std::atomic<int> mostSamples{0};
     auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    const size_t largestTile = size_t(std::min(tileSize, camera.width())) * size_t(std::min(tileSize, camera.height()));
 
-    auto worker = [&]() {
-        const Camera &camera = scene.camera;
-        size_t largestTile = size_t(std::min(tileSize, camera.width())) * size_t(std::min(tileSize, camera.height()));
-        std::vector<float> tileRgb(largestTile * 3);
-        uint64_t bad = 0;
-        for (;;) {
-            size_t t = nextTile.fetch_add(1, std::memory_order_relaxed);
-            if (t >= tiles.size()) break;
-            const Tile &tile = tiles[t];
+    // Hands out every tile once to task(tile, t, a worker's scratch);
+    // progress by whole tiles, or by time with a budget.
+    struct Scratch {
+        std::vector<PixelAccumulator> pixels;
+        std::vector<float> rgb;
+    };
+    auto forEachTile = [&](const std::function<void(const Tile &, size_t, Scratch &, TileCounts *)> &task) {
+        nextTile = 0;
+        tilesDone = 0;
+        auto work = [&]() {
+            Scratch scratch;
+            scratch.rgb.resize(largestTile * 3);
             TileCounts counts;
-            renderer.render(tile, tileRgb.data(), &counts);
-            sink(tile.x0, tile.y0, tile.x1, tile.y1, tileRgb.data());
-            tilesDone.fetch_add(1, std::memory_order_release);
-            totalRays.fetch_add(counts.rays, std::memory_order_relaxed);
-            bad += counts.bad;
+            for (;;) {
+                size_t t = nextTile.fetch_add(1, std::memory_order_relaxed);
+                if (t >= tiles.size()) break;
+                TileCounts tileCounts;
+                task(tiles[t], t, scratch, &tileCounts);
+                tilesDone.fetch_add(1, std::memory_order_release);
+                totalRays.fetch_add(tileCounts.rays, std::memory_order_relaxed);
+                counts.bad += tileCounts.bad;
+            }
+            totalBad.fetch_add(counts.bad, std::memory_order_relaxed);
+        };
+        std::function<void()> report;
+        if (options.progress) {
+            report = [&]() {
+                double fraction = timed ? std::min(elapsed() / options.timeBudgetSeconds, 1.0)
+                                        : double(tilesDone.load()) / double(tiles.size());
+                options.progress(fraction, totalRays.load());
+            };
         }
-        totalBad.fetch_add(bad, std::memory_order_relaxed);
+        runWorkers(threadCount, work, report);
+    };
+    // The mean of each pixel of a finished tile to the sink.
+    auto finishTile = [&](const Tile &tile, const PixelAccumulator *pixels, float *rgb) {
+        size_t count = size_t(tile.x1 - tile.x0) * size_t(tile.y1 - tile.y0);
+        uint64_t samples = 0;
+        int most = 0;
+        for (size_t i = 0; i < count; ++i) {
+            Color mean = pixels[i].sum / Float(std::max(pixels[i].samples, 1));
+            for (int c = 0; c < 3; ++c) rgb[i * 3 + size_t(c)] = float(mean[c]);
+            samples += uint64_t(pixels[i].samples);
+            most = std::max(most, pixels[i].samples);
+        }
+        sink(tile.x0, tile.y0, tile.x1, tile.y1, rgb);
+        totalSamples.fetch_add(samples, std::memory_order_relaxed);
+        int seen = mostSamples.load(std::memory_order_relaxed);
+        while (most > seen && !mostSamples.compare_exchange_weak(seen, most, std::memory_order_relaxed)) {
+        }
     };
 
-    std::vector<std::thread> pool;
-    for (int i = 1; i < threadCount; ++i) pool.emplace_back(worker);
-    if (options.progress) {
-        // This thread reports progress while the pool works, then joins in.
-        std::thread reporterHelper(worker);
-        while (tilesDone.load(std::memory_order_acquire) < tiles.size()) {
-            options.progress(double(tilesDone.load()) / double(tiles.size()), totalRays.load());
-            std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        }
-        reporterHelper.join();
-        options.progress(1.0, totalRays.load());
+    int passes = 1;
+    if (!timed) {
+        // One sweep: each worker keeps one tile's accumulators.
+        forEachTile([&](const Tile &tile, size_t, Scratch &scratch, TileCounts *counts) {
+            scratch.pixels.assign(largestTile, PixelAccumulator());
+            renderer.render(tile, 0, spp, scratch.pixels.data(), counts);
+            finishTile(tile, scratch.pixels.data(), scratch.rgb.data());
+        });
     } else {
-        worker();
+        // The whole image's accumulators, tile after tile, kept from pass to
+        // pass. A pass ends at a checkpoint, so adaptive sampling decides
+        // as it would in one sweep.
+        std::vector<PixelAccumulator> pixels(tiles.size() * largestTile);
+        int done = 0;
+        passes = 0;
+        for (;;) {
+            const int end = nextCheckpoint(done, spp);
+            const double passStart = elapsed();
+            forEachTile([&](const Tile &tile, size_t t, Scratch &, TileCounts *counts) {
+                renderer.render(tile, done, end, &pixels[t * largestTile], counts);
+            });
+            ++passes;
+            const double passSeconds = elapsed() - passStart;
+            const int previous = done;
+            done = end;
+            if (done >= spp) break;
+            // The next pass costs about as much per sample as this one.
+            const int following = nextCheckpoint(done, spp);
+            double expected = passSeconds * double(following - done) / double(done - previous);
+            if (elapsed() + expected > options.timeBudgetSeconds) break;
+        }
+        forEachTile([&](const Tile &tile, size_t t, Scratch &scratch, TileCounts *) {
+            finishTile(tile, &pixels[t * largestTile], scratch.rgb.data());
+        });
     }
-    for (std::thread &t : pool) t.join();
 
     if (statistics) {
         statistics->rays = totalRays.load();
         statistics->badSamples = totalBad.load();
         statistics->threads = threadCount;
-        statistics->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        statistics->seconds = elapsed();
+        statistics->maxSamplesPerPixel = mostSamples.load();
+        statistics->meanSamplesPerPixel =
+            double(totalSamples.load()) / (double(camera.width()) * double(camera.height()));
+        statistics->passes = passes;
     }
 }
 

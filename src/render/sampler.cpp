@@ -1,5 +1,7 @@
 #include "raytracer/render/sampler.h"
 
+#include "raytracer/render/zsobol_sampler.h"
+
 namespace rt {
 
 int exactSquareRoot(int n) {
@@ -42,6 +44,13 @@ Vec2 PixelSamplePattern::position(int index, uint64_t pixelHash, Rng &rng) const
     Float jx = rng.uniform() * inverseCount_;
     Float x = wrapUnit(radicalInverseBase2(uint32_t(index)) + shift + jx);
     return {x, (Float(index) + jy) * inverseCount_};
+}
+
+Vec2 PixelSamplePattern::progressivePosition(int index, uint64_t pixelHash) {
+    uint32_t shiftX = uint32_t(pixelHash), shiftY = uint32_t(pixelHash >> 32);
+    // Adding the shift modulo 2^32 is the rotation modulo 1 in fixed point.
+    return {unitFromFraction(sobolDimension0(uint32_t(index)) + shiftX),
+            unitFromFraction(sobolDimension1(uint32_t(index)) + shiftY)};
 }
 
 }  // namespace rt

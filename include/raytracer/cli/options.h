@@ -1,6 +1,8 @@
 // The command line of SCENE_FORMAT.md:
 //   raytracer SCENE.json [SAMPLES] [OUTPUT] [--threads N] [--seed S]
-//             [--ascii] [--quiet] [--timings] [--help] [--version]
+//             [--sampler stratified|zsobol] [--noise-threshold E]
+//             [--time SECONDS] [--ascii] [--quiet] [--timings] [--help]
+//             [--version]
 #pragma once
 
 #include <cstdint>
@@ -8,16 +10,20 @@
 #include <vector>
 
 #include "raytracer/io/image.h"
+#include "raytracer/render/renderer.h"
 
 namespace rt {
 
 struct CommandLine {
     std::string scenePath;
-    int samples = 1;
+    int samples = 1;  // with --time and no SAMPLES: 2^20
     std::string outputPath;  // with its extension filled in
     ImageFormat format = ImageFormat::PPM;
     int threads = 0;
     uint64_t seed = 0;
+    SamplerKind sampler = SamplerKind::Automatic;
+    double noiseThreshold = 0;     // 0: every pixel takes SAMPLES samples
+    double timeBudgetSeconds = 0;  // 0: no time budget
     bool ascii = false;
     bool quiet = false;
     bool timings = false;  // phase times on stderr

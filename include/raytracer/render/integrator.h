@@ -5,19 +5,28 @@
 #include <memory>
 
 #include "raytracer/render/sampler.h"
+#include "raytracer/render/zsobol_sampler.h"
 #include "raytracer/scene/scene.h"
 
 namespace rt {
 
-// Per-sample state an integrator may use: its random stream and the count
+// Per-sample state an integrator may use: the sample's point in the path's
+// sample space (get1D / get2D), an independent random stream, and the count
 // of rays cast, for the summary line.
 class SampleContext {
 public:
     SampleContext() = default;
     // Stream `sample` of the pixel's seed pixelSeed(seed, pixelIndex),
     // seeded on first use: Phong with point lights never draws from it.
+    // get1D / get2D draw from that stream too.
     SampleContext(uint64_t seed, uint64_t pixelIndex, uint64_t sample)
         : seed_(seed), pixelIndex_(pixelIndex), sample_(sample) {}
+    // get1D / get2D are the draws of the sample with key `sobolKey` of a
+    // ZSobolSampler (which must outlive the context); rng() is still the
+    // independent stream above.
+    SampleContext(const ZSobolSampler &sobol, uint64_t sobolKey, uint64_t seed, uint64_t pixelIndex,
+                  uint64_t sample)
+        : sobol_(&sobol), sobolKey_(sobolKey), seed_(seed), pixelIndex_(pixelIndex), sample_(sample) {}
     explicit SampleContext(const Rng &rng) : rng_(rng), seeded_(true) {}
 
     Rng &rng() {
@@ -30,15 +39,31 @@ public:
     // The next dimensions of this sample's point in the path's sample
     // space. The path tracer draws every decision of a path through these,
     // in the same order for every path, so that a stratified or
-    // low-discrepancy sampler can spread each dimension well.
-    Float get1D() { return rng().uniform(); }
+    // low-discrepancy sampler can spread each dimension well. A 2D draw is
+    // one well-spread pair (use it for the two coordinates of one decision).
+    Float get1D() { return sobol_ ? nextSobolDraw().x : rng().uniform(); }
     Vec2 get2D() {
-        Float a = get1D();
-        return {a, get1D()};
+        if (sobol_) return nextSobolDraw();
+        Float a = rng().uniform();
+        return {a, rng().uniform()};
     }
     uint64_t rays = 0;
 
 private:
+    // The sampler's draws come ZSobolSampler::kBatch at a time.
+    Vec2 nextSobolDraw() {
+        if (draw_ >= batchEnd_) {
+            sobol_->drawBatch(sobolKey_, draw_, batch_);
+            batchEnd_ = draw_ + ZSobolSampler::kBatch;
+        }
+        uint32_t slot = 2 * (draw_++ + ZSobolSampler::kBatch - batchEnd_);
+        return {batch_[slot], batch_[slot + 1]};
+    }
+
+    const ZSobolSampler *sobol_ = nullptr;
+    uint64_t sobolKey_ = 0;
+    uint32_t draw_ = 0, batchEnd_ = 0;
+    Float batch_[2 * ZSobolSampler::kBatch];
     uint64_t seed_ = 0, pixelIndex_ = 0, sample_ = 0;
     Rng rng_;
     bool seeded_ = false;

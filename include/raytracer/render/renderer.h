@@ -11,11 +11,30 @@
 
 namespace rt {
 
+// Where the sample points come from. Stratified: the PixelSamplePattern for
+// the pixel position, independent PCG numbers for the lens and every later
+// draw. ZSobol: one ZSobolSampler point for every draw (first 2D: the pixel
+// position, then the lens for a thin lens, then the integrator's draws).
+// Automatic: ZSobol in pathtracing mode, Stratified otherwise (whose bytes
+// the phong reference tests pin down).
+enum class SamplerKind { Automatic, Stratified, ZSobol };
+
 struct RenderOptions {
+    // Samples per pixel; the most any pixel takes with adaptive sampling or
+    // a time budget.
     int samplesPerPixel = 1;
     int threads = 0;  // 0: all hardware threads
     uint64_t seed = 0;
     int tileSize = 16;
+    SamplerKind sampler = SamplerKind::Automatic;
+    // Adaptive sampling when > 0: at the checkpoints of nextCheckpoint() from
+    // kFirstAdaptiveCheckpoint on, a pixel stops once the estimated relative
+    // error of its mean, and of every pixel of its 3x3 neighbourhood within
+    // its tile, is below this.
+    double noiseThreshold = 0;
+    // When > 0: whole passes (all pixels, from one checkpoint to the next)
+    // while the next one is expected to end within this many seconds.
+    double timeBudgetSeconds = 0;
     // Called from the rendering thread that owns progress reporting, roughly
     // every 100 ms, with the fraction done; may be empty.
     std::function<void(double fraction, uint64_t rays)> progress;
@@ -26,7 +45,16 @@ struct RenderStatistics {
     uint64_t badSamples = 0;  // NaN or Inf samples dropped
     int threads = 0;
     double seconds = 0;
+    int maxSamplesPerPixel = 0;  // the most samples any pixel took
+    double meanSamplesPerPixel = 0;
+    int passes = 1;
 };
+
+// The sample counts at which a timed render ends a pass and adaptive
+// sampling decides: 1, 2, 4, 8, 16, then every 16 up to 512, then in steps
+// of 1/32 to 1/16 of the count so far; never past maxSamples.
+int nextCheckpoint(int samples, int maxSamples);
+constexpr int kFirstAdaptiveCheckpoint = 16;
 
 // A finished tile [x0, x1) x [y0, y1): linear radiance per pixel (the mean
 // of its samples; a dropped NaN/Inf sample contributes nothing), 3 floats a

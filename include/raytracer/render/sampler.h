@@ -60,6 +60,11 @@ public:
     explicit PixelSamplePattern(int count);
     Vec2 position(int index, uint64_t pixelHash, Rng &rng) const;
     int count() const { return count_; }
+    // For a render whose sample count is not known in advance (adaptive
+    // sampling, a time budget), where the prefixes above would cover only
+    // part of the pixel: the 2D Sobol sequence, each prefix of 2^k points
+    // stratified, shifted per pixel (a Cranley-Patterson rotation).
+    static Vec2 progressivePosition(int index, uint64_t pixelHash);
     // Whether position() reads pixelHash (only the rotated sequence does).
     bool usesPixelHash() const { return count_ > 1 && gridSize_ == 0; }
 
