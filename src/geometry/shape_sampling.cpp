@@ -8,8 +8,8 @@ namespace {
 
 constexpr double kPiD = 3.14159265358979323846;
 
-// The spherical constructions run in double: they subtract angles near pi
-// and would lose most of a float's digits on small or distant shapes.
+// The spherical triangle runs in double: it subtracts angles near pi and
+// would lose most of a float's digits on small or distant triangles.
 struct DVec3 {
     double x = 0, y = 0, z = 0;
     DVec3() = default;
@@ -67,32 +67,47 @@ Float oneMinusCosConeMax(Float sin2ThetaMax) {
     return 1 - std::sqrt(std::max(Float(0), 1 - sin2ThetaMax));
 }
 
+// A shape whose area is below this fraction of its squared distance spans
+// less than about 8 degrees: across it distance and angle change so little
+// that area sampling is as good as the spherical constructions, at a
+// fraction of their cost (they cost several inverse trigonometric calls).
+constexpr Float kSmallShape = Float(0.02);
+bool subtendsLittle(const Vec3 &ref, const Vec3 &centroid, Float area) {
+    return area < kSmallShape * lengthSquared(centroid - ref);
+}
+
 // Spherical triangles below this solid angle are sampled by area (the
 // construction's precision runs out and area sampling is then as good);
 // above the upper one (almost a hemisphere) too, as pbrt-v4 does.
 constexpr double kMinSphericalTriangle = 1e-4;
 constexpr double kMaxSphericalTriangle = 6.2;
-constexpr double kMinSphericalRectangle = 1e-5;
+constexpr double kMinSphericalRectangle = 1e-3;
 
-bool useSphericalTriangle(double solidAngle) {
-    return solidAngle > kMinSphericalTriangle && solidAngle < kMaxSphericalTriangle;
+Float triangleArea(const TriangleGeometry &t) { return Float(0.5) * length(cross(t.e1, t.e2)); }
+
+// The solid angle of the spherical triangle to sample, or 0 when the
+// triangle is sampled by area. sample and pdf decide alike.
+double sphericalTriangleToSample(const TriangleGeometry &tri, const Vec3 &ref) {
+    if (subtendsLittle(ref, tri.v0 + (tri.e1 + tri.e2) / 3, triangleArea(tri))) return 0;
+    double solidAngle = sphericalTriangleArea(tri, ref);
+    return solidAngle > kMinSphericalTriangle && solidAngle < kMaxSphericalTriangle ? solidAngle : 0;
 }
 
 // Urena et al. 2013, section 3: the spherical rectangle of `rect` seen from
 // `ref`, in the rectangle's local frame (x along ex, y along ey, the
-// rectangle at z = z0 < 0).
+// rectangle at z = z0 < 0). In float: it is used only for rectangles that
+// subtend enough (worthIt, usable) for float's angles to keep their digits.
 struct SphericalRectangle {
-    DVec3 origin, x, y, z;
-    double x0 = 0, y0 = 0, x1 = 0, y1 = 0, z0 = 0;
-    double b0 = 0, b1 = 0, k = 0, solidAngle = 0;
+    Vec3 origin, x, y, z;
+    Float x0 = 0, y0 = 0, x1 = 0, y1 = 0, z0 = 0;
+    Float b0 = 0, b1 = 0, k = 0, solidAngle = 0;
 
     SphericalRectangle(const Rectangle &rect, const Vec3 &ref) : origin(ref) {
-        DVec3 ex(rect.ex), ey(rect.ey);
-        double exLength = length(ex), eyLength = length(ey);
-        x = ex * (1 / exLength);
-        y = ey * (1 / eyLength);
+        Float exLength = length(rect.ex), eyLength = length(rect.ey);
+        x = rect.ex / exLength;
+        y = rect.ey / eyLength;
         z = cross(x, y);
-        DVec3 d = DVec3(rect.corner) - origin;
+        Vec3 d = rect.corner - origin;
         z0 = dot(d, z);
         if (z0 > 0) {
             z = -z;
@@ -104,33 +119,37 @@ struct SphericalRectangle {
         y1 = y0 + eyLength;
         if (!(std::abs(z0) > 0)) return;
         // Normals of the four planes through the origin and an edge.
-        DVec3 n0 = normalize(DVec3(0, z0, -y0)), n1 = normalize(DVec3(-z0, 0, x1));
-        DVec3 n2 = normalize(DVec3(0, -z0, y1)), n3 = normalize(DVec3(z0, 0, -x0));
-        double g0 = std::acos(std::clamp(-dot(n0, n1), -1.0, 1.0));
-        double g1 = std::acos(std::clamp(-dot(n1, n2), -1.0, 1.0));
-        double g2 = std::acos(std::clamp(-dot(n2, n3), -1.0, 1.0));
-        double g3 = std::acos(std::clamp(-dot(n3, n0), -1.0, 1.0));
+        Vec3 n0 = normalize(Vec3(0, z0, -y0)), n1 = normalize(Vec3(-z0, 0, x1));
+        Vec3 n2 = normalize(Vec3(0, -z0, y1)), n3 = normalize(Vec3(z0, 0, -x0));
+        // The angle between a and -b by atan2, well conditioned where acos
+        // of a dot product near -1 or 1 is not.
+        auto angle = [](const Vec3 &a, const Vec3 &b) { return std::atan2(length(cross(a, b)), -dot(a, b)); };
+        Float g0 = angle(n0, n1), g1 = angle(n1, n2), g2 = angle(n2, n3), g3 = angle(n3, n0);
         b0 = n0.z;
         b1 = n2.z;
-        k = 2 * kPiD - g2 - g3;
+        k = 2 * kPi - g2 - g3;
         solidAngle = g0 + g1 - k;
         if (!(solidAngle > 0) || !std::isfinite(solidAngle)) solidAngle = 0;
     }
 
-    bool usable() const { return solidAngle > kMinSphericalRectangle; }
+    bool usable() const { return solidAngle > Float(kMinSphericalRectangle); }
+    // Whether sample and pdf use the spherical rectangle (they decide alike).
+    static bool worthIt(const Rectangle &rect, const Vec3 &ref) {
+        return !subtendsLittle(ref, rect.corner + (rect.ex + rect.ey) / 2, rect.area());
+    }
 
     // Urena et al. 2013, algorithm 1: the point for (u, v) in [0,1)^2.
-    DVec3 sample(double u, double v) const {
-        double au = u * solidAngle + k;
-        double sinAu = std::sin(au);
-        double fu = (std::cos(au) * b0 - b1) / (std::abs(sinAu) > 1e-300 ? sinAu : 1e-300);
-        double cu = std::clamp(std::copysign(1.0, fu) / std::sqrt(fu * fu + b0 * b0), -1.0, 1.0);
-        double xu = std::clamp(-(cu * z0) / std::max(safeSqrt(1 - cu * cu), 1e-300), x0, x1);
-        double d = std::sqrt(xu * xu + z0 * z0);
-        double h0 = y0 / std::sqrt(d * d + y0 * y0), h1 = y1 / std::sqrt(d * d + y1 * y1);
-        double hv = h0 + v * (h1 - h0), hv2 = hv * hv;
-        double yv = hv2 < 1 - 1e-12 ? hv * d / std::sqrt(1 - hv2) : y1;
-        yv = std::clamp(yv, y0, y1);
+    Vec3 sample(Float u, Float v) const {
+        Float au = u * solidAngle + k;
+        Float sinAu = std::sin(au), cosAu = std::cos(au);
+        Float fu = (cosAu * b0 - b1) / (std::abs(sinAu) > Float(1e-30) ? sinAu : Float(1e-30));
+        Float cu = clamp(std::copysign(Float(1), fu) / std::sqrt(fu * fu + b0 * b0), -1, 1);
+        Float xu = clamp(-(cu * z0) / std::max(std::sqrt(std::max(Float(0), 1 - cu * cu)), Float(1e-30)), x0, x1);
+        Float d = std::sqrt(xu * xu + z0 * z0);
+        Float h0 = y0 / std::sqrt(d * d + y0 * y0), h1 = y1 / std::sqrt(d * d + y1 * y1);
+        Float hv = h0 + v * (h1 - h0), hv2 = hv * hv;
+        Float yv = hv2 < 1 - Float(1e-6) ? hv * d / std::sqrt(1 - hv2) : y1;
+        yv = clamp(yv, y0, y1);
         return origin + x * xu + y * yv + z * z0;
     }
 };
@@ -231,12 +250,12 @@ double sphericalTriangleArea(const TriangleGeometry &tri, const Vec3 &ref) {
 
 bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeSample *out) {
     const Vec3 n = tri.geometricNormal();
-    double solidAngle = sphericalTriangleArea(tri, ref);
-    if (!useSphericalTriangle(solidAngle)) {
+    double solidAngle = sphericalTriangleToSample(tri, ref);
+    if (solidAngle == 0) {
         // Uniform on the triangle (pbrt-v4 A.5.5, square-root mapping).
         Float su = std::sqrt(u.x);
         Vec3 p = tri.v0 + tri.e1 * (su * (1 - u.y)) + tri.e2 * (su * u.y);
-        return finishAreaSample(ref, p, n, Float(0.5) * length(cross(tri.e1, tri.e2)), out);
+        return finishAreaSample(ref, p, n, triangleArea(tri), out);
     }
     // Arvo 1995, "Stratified Sampling of Spherical Triangles": vertex A's
     // angle alpha, the area A' = u0 * area cut off along edge AC, the
@@ -270,26 +289,31 @@ bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeS
 }
 
 Float triangleSamplePdf(const TriangleGeometry &tri, const Vec3 &ref, const Vec3 &point) {
-    double solidAngle = sphericalTriangleArea(tri, ref);
-    if (useSphericalTriangle(solidAngle)) return Float(1 / solidAngle);
-    return areaToSolidAngle(ref, point, tri.geometricNormal(), Float(0.5) * length(cross(tri.e1, tri.e2)));
+    double solidAngle = sphericalTriangleToSample(tri, ref);
+    if (solidAngle > 0) return Float(1 / solidAngle);
+    return areaToSolidAngle(ref, point, tri.geometricNormal(), triangleArea(tri));
 }
 
 // --- rectangle --------------------------------------------------------------
 
 bool sampleRectangle(const Rectangle &rect, const Vec3 &ref, Vec2 u, ShapeSample *out) {
-    SphericalRectangle spherical(rect, ref);
-    if (!spherical.usable())
+    auto byArea = [&] {
         return finishAreaSample(ref, rect.corner + rect.ex * u.x + rect.ey * u.y, rect.normal(), rect.area(), out);
-    out->p = spherical.sample(u.x, u.y).toVec3();
+    };
+    if (!SphericalRectangle::worthIt(rect, ref)) return byArea();
+    SphericalRectangle spherical(rect, ref);
+    if (!spherical.usable()) return byArea();
+    out->p = spherical.sample(u.x, u.y);
     out->n = rect.normal();
     out->pdf = Float(1 / spherical.solidAngle);
     return std::isfinite(out->pdf);
 }
 
 Float rectangleSamplePdf(const Rectangle &rect, const Vec3 &ref, const Vec3 &point) {
-    SphericalRectangle spherical(rect, ref);
-    if (spherical.usable()) return Float(1 / spherical.solidAngle);
+    if (SphericalRectangle::worthIt(rect, ref)) {
+        SphericalRectangle spherical(rect, ref);
+        if (spherical.usable()) return Float(1 / spherical.solidAngle);
+    }
     return areaToSolidAngle(ref, point, rect.normal(), rect.area());
 }
 

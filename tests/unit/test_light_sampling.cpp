@@ -164,7 +164,8 @@ TEST(RectangleSampling, SphericalAndAreaMatchTheirPdf) {
                                 [&](const Vec3 &p) { return rectangleSamplePdf(small, ref, p); },
                                 TriangleGeometry::fromVertices(small.corner, small.corner + small.ex,
                                                                small.corner + small.ey));
-    for (const Rectangle &rect : {big, medium}) {
+    for (int which = 0; which < 2; ++which) {
+        const Rectangle &rect = which == 0 ? big : medium;
         TriangleGeometry halves[2] = {
             TriangleGeometry::fromVertices(rect.corner, rect.corner + rect.ex, rect.corner + rect.ex + rect.ey),
             TriangleGeometry::fromVertices(rect.corner, rect.corner + rect.ex + rect.ey, rect.corner + rect.ey)};
@@ -180,7 +181,8 @@ TEST(RectangleSampling, SphericalAndAreaMatchTheirPdf) {
         double solidAngle = sphericalTriangleArea(halves[0], ref) + sphericalTriangleArea(halves[1], ref);
         ShapeSample s;
         ASSERT_TRUE(sampleRectangle(rect, ref, Vec2(0.3f, 0.6f), &s));
-        if (solidAngle > 1e-4) EXPECT_NEAR(1 / s.pdf, solidAngle, solidAngle * 1e-4);
+        // (The medium one is far enough to be sampled by area.)
+        if (which == 0) EXPECT_NEAR(1 / s.pdf, solidAngle, solidAngle * 1e-4);
     }
 }
 
