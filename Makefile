@@ -40,5 +40,12 @@ testsuite: build
 bench: build
 	@bash tests/bench/run.sh $(BUILD_DIR) $(MESH)
 
+# Path tracer against the Mitsuba references: time and relMSE per sampler at
+# PT_SPP (default 64), beside Mitsuba's when `import mitsuba` works.
+PT_SPP ?= 64
+.PHONY: bench-pt
+bench-pt: build
+	@python3 tests/bench/bench_pt.py --build $(BUILD_DIR) --spp $(PT_SPP) $(PT_ARGS)
+
 clean:
 	rm -rf $(BUILD_DIR)

@@ -223,14 +223,10 @@ TEST_F(ObjLoader, ZeroAreaPolygonIsSkippedWithAWarning) {
 // --- the shared example scene ----------------------------------------------
 
 TEST_F(ObjLoader, SharedEmissiveLampLoads) {
-    // tests/unit/ -> the project root -> its sibling `shared`.
-#ifdef RT_TEST_SHARED_DIR
-    fs::path shared = RT_TEST_SHARED_DIR;
-#else
-    fs::path shared = fs::absolute(fs::path(__FILE__)).parent_path().parent_path().parent_path().parent_path() / "shared";
-#endif
-    fs::path obj = shared / "scenes" / "pathtracing" / "emissive_lamp.obj";
-    if (!fs::exists(obj)) GTEST_SKIP() << obj.string() << " not found";
+    // The copy of ../shared/scenes/pathtracing/emissive_lamp.obj kept with
+    // the Mitsuba references (tests/references/README.md).
+    fs::path obj = fs::path(RAYTRACER_SOURCE_DIR) / "tests" / "references" / "pathtracing" / "emissive_lamp.obj";
+    ASSERT_TRUE(fs::exists(obj)) << obj.string() << " not found";
     rt::ObjMesh mesh = rt::loadObj(obj.string());
     // An icosahedron (20 triangles) and one backdrop quad written with
     // negative indices (2 triangles).

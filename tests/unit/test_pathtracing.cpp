@@ -1,6 +1,7 @@
-// The path tracer against Mitsuba 3 references (../shared/references), with
-// the three pass thresholds of references/README.md read from its
-// manifest.json, plus the analytic furnace and BSDF checks.
+// The path tracer against Mitsuba 3 references (tests/references/pathtracing,
+// copied from ../shared/references plus our own scenes), with the three pass
+// thresholds of its README read from its manifest.json, plus the analytic
+// furnace and BSDF checks.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -18,7 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kShared = fs::path(RAYTRACER_SOURCE_DIR) / ".." / "shared";
+// Scenes, reference PFMs and manifest.json, committed with the tests (see the
+// README there for where each file came from).
+const fs::path kReferences = fs::path(RAYTRACER_SOURCE_DIR) / "tests" / "references" / "pathtracing";
 
 RgbImage renderScene(const fs::path &scene, int spp) {
     Scene loaded = loadScene(scene.string());
@@ -33,13 +36,13 @@ class MitsubaReference : public ::testing::TestWithParam<std::string> {};
 
 // 256 spp: the README's stronger test (block-8 and mean checks bite there).
 TEST_P(MitsubaReference, ConvergesAt256Samples) {
-    fs::path manifestPath = kShared / "references" / "manifest.json";
-    if (!fs::exists(manifestPath)) GTEST_SKIP() << "../shared/references not present; Mitsuba comparison skipped";
+    fs::path manifestPath = kReferences / "manifest.json";
+    ASSERT_TRUE(fs::exists(manifestPath)) << manifestPath;
     nlohmann::json manifest = nlohmann::json::parse(std::ifstream(manifestPath));
     const nlohmann::json &entry = manifest["scenes"][GetParam()];
     ASSERT_TRUE(entry.is_object()) << GetParam() << " not in manifest.json";
-    RgbImage test = renderScene(kShared / entry["scene"].get<std::string>(), 256);
-    RgbImage reference = readImage((kShared / entry["reference"].get<std::string>()).string());
+    RgbImage test = renderScene(kReferences / entry["scene"].get<std::string>(), 256);
+    RgbImage reference = readImage((kReferences / entry["reference"].get<std::string>()).string());
     ConvergenceComparison c = compareConvergence(test, reference, 8);
     const nlohmann::json &limits = entry["thresholds_256spp"];
     EXPECT_LE(c.relMSE, limits["relmse_max"].get<double>()) << GetParam();
@@ -51,8 +54,14 @@ INSTANTIATE_TEST_SUITE_P(PathTracing, MitsubaReference,
                          ::testing::Values("furnace", "cornell_diffuse", "cornell_nbounces2", "cornell_specular",
                                            "roughness_sweep", "pointlight_falloff", "emissive_mesh", "thinlens"));
 
-// White furnace without ../shared: a diffuse sphere of albedo 0.8 under a
-// uniform white environment is exactly 0.8 everywhere; the background 1.
+// Our own reference scenes (tests/references/make_scenes.py): a room lit
+// only by emissive spheres, many small lights (48 spheres, a bulb in a
+// lampshade and an arealight), rough glass, and a rough-glass furnace.
+INSTANTIATE_TEST_SUITE_P(OurScenes, MitsubaReference,
+                         ::testing::Values("emissive_spheres", "many_lights", "rough_glass", "rough_glass_furnace"));
+
+// White furnace, analytic (no reference image): a diffuse sphere of albedo 0.8
+// under a uniform white environment is exactly 0.8 everywhere; the background 1.
 TEST(PathTracing, FurnaceIsAnalytic) {
     Scene scene = loadSceneFromString(R"({"rendermode": "pathtracing", "nbounces": 50,
       "camera": {"width": 16, "height": 16, "position": [0, 0, -3], "lookAt": [0, 0, 0], "upVector": [0, 1, 0], "fov": 40},

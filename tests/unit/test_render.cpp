@@ -26,7 +26,9 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path kSourceDir = RAYTRACER_SOURCE_DIR;
-const fs::path kSharedDir = kSourceDir / ".." / "shared";
+// The coursework scenes and their expected images, copied from ../shared (see
+// the README there).
+const fs::path kCourseworkDir = kSourceDir / "tests" / "references" / "coursework";
 
 RgbImage toUnitImage(const Rgb8Image &image) {
     RgbImage out(image.width, image.height);
@@ -274,10 +276,10 @@ void expectMatchesReference(const fs::path &scenePath, const fs::path &reference
 class CourseworkReference : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(CourseworkReference, MatchesAtOneSample) {
-    fs::path scene = kSharedDir / "scenes" / "coursework" / (GetParam() + ".json");
-    fs::path reference = kSharedDir / "references" / "coursework" / (GetParam() + ".ppm");
-    if (!fs::exists(scene) || !fs::exists(reference))
-        GTEST_SKIP() << "../shared/ not present (" << scene << "); coursework reference test skipped";
+    // The PNGs hold the same pixels as ../shared's PPMs, at 1/50 of the size.
+    fs::path scene = kCourseworkDir / (GetParam() + ".json");
+    fs::path reference = kCourseworkDir / (GetParam() + ".png");
+    ASSERT_TRUE(fs::exists(scene) && fs::exists(reference)) << scene << ", " << reference;
     expectMatchesReference(scene, reference);
 }
 
