@@ -221,8 +221,9 @@ bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *ligh
     for (;;) {
         const Node &node = nodes_[i];
         if (node.leaf) {
-            // Below the root, the parent's choice already saw its importance.
-            if (i == 0 && !(node.packed.importance(p, n) > 0)) return false;
+            // Below the root, the parent's choice already saw its importance;
+            // a lone light is taken unweighed (one that cannot reach p adds
+            // nothing anyway), and pmf() agrees.
             *light = node.index;
             *pmf = Float(probability);
             return true;
@@ -252,7 +253,6 @@ Float LightBvh::pmf(const Vec3 &p, const Vec3 &n, uint32_t light) const {
     for (;;) {
         const Node &node = nodes_[i];
         if (node.leaf) {
-            if (i == 0) return node.packed.importance(p, n) > 0 ? 1 : 0;
             return Float(probability);
         }
         double first = nodes_[i + 1].packed.importance(p, n);

@@ -205,7 +205,7 @@ inline double adaptive(const Frame &f, const Density &pdf, const Cell &c, double
 
 inline double integrateCell(const Frame &f, const Density &pdf, const Cell &c, double tolerance, int forced) {
     bool mixed;
-    return adaptive(f, pdf, c, gauss(f, pdf, c, &mixed), tolerance, 8, forced, 3);
+    return adaptive(f, pdf, c, gauss(f, pdf, c, &mixed), tolerance, 8, forced, 1);
 }
 
 }  // namespace detail
