@@ -70,6 +70,28 @@ else
 fi
 run_case "tabletop_3lights (1080p)" "$root/tests/bench/scenes/tabletop_3lights.json" 1 25.4
 
+# The light BVH's cost: the same 100,000-triangle ceiling with 10 of its
+# triangles emitting, then all 100,000 (same total power), and a room whose
+# ceiling is only 10 triangles. Path tracing, 96x96, 16 spp, one thread;
+# render time only (--timings), median of 9.
+echo
+echo "== light sampling cost: 10 against 100,000 emissive triangles (path tracing, 1 thread) =="
+python3 "$root/tests/bench/make_light_grid.py" "$out" 100000 10 grid10 &&
+python3 "$root/tests/bench/make_light_grid.py" "$out" 100000 100000 grid100k &&
+python3 "$root/tests/bench/make_light_grid.py" "$out" 10 10 tiny10 || echo "light grid: generator failed"
+render_ms() {  # scene: median render milliseconds of 9 runs
+    local times=() run
+    for run in 1 2 3 4 5 6 7 8 9; do
+        times+=("$("$raytracer" "$1" 16 "$out/grid.pfm" --threads 1 --timings 2>&1 | sed -n 's/.*render \([0-9.]*\) ms.*/\1/p')")
+    done
+    printf '%s\n' "${times[@]}" | sort -n | sed -n 5p
+}
+if [ -f "$out/grid100k.json" ]; then
+    small=$(render_ms "$out/tiny10.json"); few=$(render_ms "$out/grid10.json"); many=$(render_ms "$out/grid100k.json")
+    printf '%-44s %10s ms\n' "10 triangles, all emitting" "$small" "100k triangles, 10 emitting" "$few" "100k triangles, all emitting" "$many"
+    printf '%-44s %10s\n' "ratio 100k emitting / 10 emitting" "$(awk -v a="$many" -v b="$few" 'BEGIN { printf "%.2fx", a / b }')"
+fi
+
 if [ -x "$raybench" ] && [ -f "$root/tests/bench/meshes.sh" ]; then
     bash "$root/tests/bench/meshes.sh" "$build"
 fi
