@@ -60,6 +60,17 @@ Color schlick(const Color &f0, Float f90, Float cosine) {
     return f0 + (Color(f90) - f0) * m5;
 }
 
+// A sample of a non-delta lobe: its weight f |cos| / pdf, or nothing where
+// the pdf vanishes.
+bool finishGlossySample(const Vec3 &wi, const Color &f, Float pdf, BsdfSample *out) {
+    if (!(pdf > 0)) return false;
+    out->wi = wi;
+    out->pdf = pdf;
+    out->weight = f / pdf;
+    out->delta = false;
+    return true;
+}
+
 }  // namespace
 
 SurfaceBsdf::SurfaceBsdf(const Material &material, const Color &albedo, const Vec3 &shadingNormal, const Vec3 &wo,
@@ -202,12 +213,7 @@ bool SurfaceBsdf::sampleRoughDielectric(Float u, Float u1, Float u2, BsdfSample 
     if ((dot(n_, wi) > 0) != reflection) return false;
     Float p;
     Color f = evalRoughDielectric(wi, &p);
-    if (!(p > 0)) return false;
-    out->wi = wi;
-    out->pdf = p;
-    out->weight = f / p;
-    out->delta = false;
-    return true;
+    return finishGlossySample(wi, f, p, out);
 }
 
 bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
@@ -269,12 +275,7 @@ bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
     }
     Float p;
     Color f = evalRough(wi, &p);
-    if (!(p > 0)) return false;
-    out->wi = wi;
-    out->pdf = p;
-    out->weight = f / p;
-    out->delta = false;
-    return true;
+    return finishGlossySample(wi, f, p, out);
 }
 
 }  // namespace rt
