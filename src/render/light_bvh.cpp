@@ -13,12 +13,10 @@ Float safeAcos(Float v) { return std::acos(clamp(v, -1, 1)); }
 // cos(max(0, a - b)) and sin(max(0, a - b)) from the sines and cosines of
 // two angles in [0, pi].
 Float cosSubClamped(Float sinA, Float cosA, Float sinB, Float cosB) {
-    if (cosA > cosB) return 1;
-    return cosA * cosB + sinA * sinB;
+    return cosA > cosB ? 1 : cosA * cosB + sinA * sinB;
 }
 Float sinSubClamped(Float sinA, Float cosA, Float sinB, Float cosB) {
-    if (cosA > cosB) return 0;
-    return sinA * cosB - cosA * sinB;
+    return cosA > cosB ? 0 : sinA * cosB - cosA * sinB;
 }
 
 // v rotated by `angle` about the unit axis k (Rodrigues' formula).
@@ -66,31 +64,28 @@ LightBvh::PackedBounds::PackedBounds(const LightBounds &b)
 // surface too when n is not zero. Zero only where no light of the box can
 // reach p.
 Float LightBvh::PackedBounds::importance(const Vec3 &p, const Vec3 &n) const {
+    // Branch-free: the walk down the tree meets every case in turn, and
+    // mispredicted branches cost more than computing both sides.
     Vec3 fromCentre = p - centre;
-    Float distance2 = lengthSquared(fromCentre);
-    if (distance2 <= radius * radius) {
-        // Inside the bounding sphere every direction is possible.
-        Float result = phi / std::max(radius * radius, Float(1e-12));
-        return result;
-    }
-    Float inverseDistance = inverseSqrt(distance2);
+    Float distance2 = std::max(lengthSquared(fromCentre), Float(1e-12));
+    // Inside the bounding sphere every direction is possible (cos thetaB = -1).
+    bool inside = distance2 <= radius * radius;
+    Float inverseDistance = 1 / std::sqrt(distance2);
     Vec3 wi = fromCentre * inverseDistance;
-    Float sinThetaB = std::min(radius * inverseDistance, Float(1));
-    Float cosThetaB = safeSqrt(1 - sinThetaB * sinThetaB);
+    Float sinThetaB = inside ? 0 : std::min(radius * inverseDistance, Float(1));
+    Float cosThetaB = inside ? -1 : std::sqrt(std::max(Float(0), 1 - sinThetaB * sinThetaB));
     Float cosThetaW = dot(w, wi);
-    if (twoSided) cosThetaW = std::abs(cosThetaW);
-    Float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
+    cosThetaW = twoSided ? std::abs(cosThetaW) : cosThetaW;
+    Float sinThetaW = std::sqrt(std::max(Float(0), 1 - cosThetaW * cosThetaW));
     Float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     Float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     Float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
-    if (cosThetaP <= cosThetaE) return 0;
-    Float result = phi * cosThetaP / std::max(distance2, Float(1e-12));
-    if (n.x != 0 || n.y != 0 || n.z != 0) {
-        Float cosThetaI = std::abs(dot(wi, n));
-        Float sinThetaI = safeSqrt(1 - cosThetaI * cosThetaI);
-        result *= cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB);
-    }
-    return std::max(result, Float(0));
+    Float result = cosThetaP <= cosThetaE ? 0 : phi * cosThetaP / std::max(distance2, radius * radius);
+    Float cosThetaI = std::abs(dot(wi, n));
+    Float sinThetaI = std::sqrt(std::max(Float(0), 1 - cosThetaI * cosThetaI));
+    bool hasNormal = n.x != 0 || n.y != 0 || n.z != 0;
+    Float cosine = hasNormal ? cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB) : 1;
+    return std::max(result * cosine, Float(0));
 }
 
 LightBounds unite(const LightBounds &a, const LightBounds &b) {
