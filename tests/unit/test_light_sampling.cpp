@@ -182,7 +182,9 @@ TEST(RectangleSampling, SphericalAndAreaMatchTheirPdf) {
         ShapeSample s;
         ASSERT_TRUE(sampleRectangle(rect, ref, Vec2(0.3f, 0.6f), &s));
         // (The medium one is far enough to be sampled by area.)
-        if (which == 0) EXPECT_NEAR(1 / s.pdf, solidAngle, solidAngle * 1e-4);
+        if (which == 0) {
+            EXPECT_NEAR(1 / s.pdf, solidAngle, solidAngle * 1e-4);
+        }
     }
 }
 
