@@ -39,6 +39,11 @@ gtest_discover_tests(raytracer_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME Robustness.MutatedScenes
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mutate_scenes.py $<TARGET_FILE:raytracer>
                  ${CMAKE_SOURCE_DIR}/jsons/area_light.json ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mesh_scene.json)
+# The same for a path-traced scene lit only by emissive spheres: the light
+# BVH and the shape samplers meet every broken value.
+add_test(NAME Robustness.MutatedPathTracedScene
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mutate_scenes.py $<TARGET_FILE:raytracer>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/references/pathtracing/emissive_spheres.json)
 
 # TestSuite scenes against the independent float64 Python renderer.
 add_test(NAME IndependentReference.TestSuite
