@@ -31,24 +31,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 PT = os.path.join(HERE, "pathtracing")
 SEEDS = (1, 2, 3, 4)
 
-
-def read_pfm(path):
-    with open(path, "rb") as f:
-        data = f.read()
-    tokens, pos = [], 0
-    while len(tokens) < 4:
-        while data[pos:pos + 1].isspace():
-            pos += 1
-        start = pos
-        while not data[pos:pos + 1].isspace():
-            pos += 1
-        tokens.append(data[start:pos].decode("ascii"))
-    pos += 1
-    if tokens[0] != "PF":
-        raise ValueError(f"{path}: not an RGB PFM")
-    w, h, scale = int(tokens[1]), int(tokens[2]), float(tokens[3])
-    img = np.frombuffer(data[pos:pos + 12 * w * h], dtype="<f4" if scale < 0 else ">f4")
-    return img.astype(np.float64).reshape(h, w, 3)[::-1]
+# One PFM reader for this script and make bench-pt (numpy arrays, top row first).
+sys.path.insert(0, os.path.join(HERE, "..", "bench"))
+from bench_pt import read_pfm  # noqa: E402
 
 
 def relmse(a, b):

@@ -11,6 +11,7 @@
 
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/renderer.h"
+#include "test_helpers.h"
 
 namespace rt {
 namespace {
@@ -69,20 +70,7 @@ TEST(AdaptiveSampling, FlatPixelsStopAtTheFirstCheckpointNoisyOnesGoOn) {
 // A path-traced scene: the sky is flat and stops early, the lit floor goes
 // on; the lit region's mean agrees with the full render within noise, and
 // the image is the same for any thread count.
-const char *kLitScene = R"({
-  "rendermode": "pathtracing", "nbounces": 3,
-  "camera": {"width": 48, "height": 32, "position": [0, 1.2, -4], "lookAt": [0, 0.3, 0],
-             "upVector": [0, 1, 0], "fov": 50},
-  "scene": {"backgroundcolor": [0.2, 0.25, 0.3],
-    "lightsources": [{"type": "arealight", "position": [0, 2.5, 0], "u": [0.3, 0, 0], "v": [0, 0, 0.3],
-                      "intensity": [10, 10, 10]}],
-    "shapes": [
-      {"type": "triangle", "v0": [-3, 0, -3], "v1": [-3, 0, 3], "v2": [3, 0, 3],
-       "material": {"kd": 0.8, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}},
-      {"type": "triangle", "v0": [-3, 0, -3], "v1": [3, 0, 3], "v2": [3, 0, -3],
-       "material": {"kd": 0.8, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}},
-      {"type": "sphere", "center": [0, 0.5, 0], "radius": 0.5,
-       "material": {"kd": 0.9, "ks": 0, "diffusecolor": [0.9, 0.4, 0.3]}}]}})";
+const std::string kLitScene = rt_test::litFloorScene(48, 32, 0.3, 10);
 
 TEST(AdaptiveSampling, PathTracedImageStaysUnbiasedAndThreadIndependent) {
     Scene scene = loadSceneFromString(kLitScene, "lit.json", ".");
@@ -170,10 +158,7 @@ TEST(SamplerCommandLine, SummaryReportsTheSamplesTaken) {
     fs::create_directories(dir);
     const fs::path scene = dir / "lit.json", out = dir / "out.png";
     {
-        std::string text = kLitScene;
-        const std::string size = "\"width\": 48, \"height\": 32";
-        text.replace(text.find(size), size.size(), "\"width\": 24, \"height\": 16");
-        std::ofstream(scene) << text;
+        std::ofstream(scene) << rt_test::litFloorScene(24, 16, 0.3, 10);
     }
     std::string adaptive = runAndCaptureStderr(scene.string() + " 64 " + out.string() + " --noise-threshold 0.05");
     EXPECT_NE(adaptive.find("spp mean (at most 64, noise threshold 0.05)"), std::string::npos) << adaptive;

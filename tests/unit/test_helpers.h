@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "raytracer/core/math.h"
 #include "raytracer/core/ray.h"
@@ -70,5 +71,28 @@ private:
 };
 
 inline constexpr int kRandomRays = 10000;
+
+// A path-traced diffuse floor and sphere under one square arealight of
+// half edge `lightHalfEdge`, for the sampler and adaptive-sampling tests.
+inline std::string litFloorScene(int width, int height, double lightHalfEdge, double intensity) {
+    auto number = [](double v) { return std::to_string(v); };
+    return R"({
+  "rendermode": "pathtracing", "nbounces": 3,
+  "camera": {"width": )" + std::to_string(width) + R"(, "height": )" + std::to_string(height) +
+           R"(, "position": [0, 1.2, -4], "lookAt": [0, 0.3, 0],
+             "upVector": [0, 1, 0], "fov": 50},
+  "scene": {"backgroundcolor": [0.2, 0.25, 0.3],
+    "lightsources": [{"type": "arealight", "position": [0, 2.5, 0], "u": [)" + number(lightHalfEdge) +
+           R"(, 0, 0], "v": [0, 0, )" + number(lightHalfEdge) + R"(],
+                      "intensity": [)" + number(intensity) + ", " + number(intensity) + ", " + number(intensity) +
+           R"(]}],
+    "shapes": [
+      {"type": "triangle", "v0": [-3, 0, -3], "v1": [-3, 0, 3], "v2": [3, 0, 3],
+       "material": {"kd": 0.8, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}},
+      {"type": "triangle", "v0": [-3, 0, -3], "v1": [3, 0, 3], "v2": [3, 0, -3],
+       "material": {"kd": 0.8, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}},
+      {"type": "sphere", "center": [0, 0.5, 0], "radius": 0.5,
+       "material": {"kd": 0.9, "ks": 0, "diffusecolor": [0.9, 0.4, 0.3]}}]}})";
+}
 
 }  // namespace rt_test

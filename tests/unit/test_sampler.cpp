@@ -15,6 +15,7 @@
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/renderer.h"
 #include "raytracer/render/zsobol_sampler.h"
+#include "test_helpers.h"
 
 namespace rt {
 namespace {
@@ -320,20 +321,7 @@ TEST(ZSobolRender, PathTracedThinLensImageIsIdenticalForAnyThreadCount) {
 
 // Diffuse surfaces under a large area light and a sky: no caustic or
 // highlight whose few pixels would dominate the variance.
-const char *kDiffuseScene = R"({
-  "rendermode": "pathtracing", "nbounces": 3,
-  "camera": {"width": 32, "height": 24, "position": [0, 1.2, -4], "lookAt": [0, 0.3, 0],
-             "upVector": [0, 1, 0], "fov": 50},
-  "scene": {"backgroundcolor": [0.2, 0.25, 0.3],
-    "lightsources": [{"type": "arealight", "position": [0, 2.5, 0], "u": [1, 0, 0], "v": [0, 0, 1],
-                      "intensity": [2, 2, 2]}],
-    "shapes": [
-      {"type": "triangle", "v0": [-3, 0, -3], "v1": [-3, 0, 3], "v2": [3, 0, 3],
-       "material": {"kd": 0.8, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}},
-      {"type": "triangle", "v0": [-3, 0, -3], "v1": [3, 0, 3], "v2": [3, 0, -3],
-       "material": {"kd": 0.8, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}},
-      {"type": "sphere", "center": [0, 0.5, 0], "radius": 0.5,
-       "material": {"kd": 0.9, "ks": 0, "diffusecolor": [0.9, 0.4, 0.3]}}]}})";
+const std::string kDiffuseScene = rt_test::litFloorScene(32, 24, 1, 2);
 
 // The Sobol points lower the error of the same path tracer: the mean squared
 // difference between two seeds' renders (twice the variance) at 64 spp.
