@@ -45,6 +45,11 @@ set(RT_GEOMETRY_SOURCES
   src/geometry/polygon.cpp
   src/geometry/shape_sampling.cpp
 )
+# Image codecs and comparison: below scene/ (textures) and everything above.
+set(RT_IMAGE_SOURCES
+  src/image/image.cpp
+  src/image/image_compare.cpp
+)
 set(RT_SCENE_SOURCES
   src/scene/camera.cpp
   src/scene/scene.cpp
@@ -57,8 +62,6 @@ set(RT_ACCEL_SOURCES
 set(RT_IO_SOURCES
   src/io/json_reader.cpp
   src/io/scene_loader.cpp
-  src/io/image.cpp
-  src/io/image_compare.cpp
   src/io/obj_loader.cpp
   src/io/obj_text.cpp
   src/io/obj_validation.cpp
@@ -83,7 +86,7 @@ set(RT_CLI_SOURCES
 )
 
 add_library(raytracer_lib STATIC
-  ${RT_CORE_SOURCES} ${RT_GEOMETRY_SOURCES} ${RT_SCENE_SOURCES}
+  ${RT_CORE_SOURCES} ${RT_GEOMETRY_SOURCES} ${RT_IMAGE_SOURCES} ${RT_SCENE_SOURCES}
   ${RT_ACCEL_SOURCES} ${RT_IO_SOURCES} ${RT_RENDER_SOURCES} ${RT_CLI_SOURCES})
 target_include_directories(raytracer_lib PUBLIC include)
 target_compile_definitions(raytracer_lib PUBLIC

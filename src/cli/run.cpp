@@ -14,7 +14,7 @@
 
 #include "raytracer/cli/options.h"
 #include "raytracer/core/error.h"
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/renderer.h"
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 
 namespace rt {
 

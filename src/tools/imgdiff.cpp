@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "raytracer/core/error.h"
-#include "raytracer/io/image.h"
-#include "raytracer/io/image_compare.h"
+#include "raytracer/image/image.h"
+#include "raytracer/image/image_compare.h"
 
 namespace {
 

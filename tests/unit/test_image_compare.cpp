@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "raytracer/core/error.h"
-#include "raytracer/io/image_compare.h"
+#include "raytracer/image/image_compare.h"
 
 namespace {
 

@@ -8,7 +8,7 @@
 #include <stb/stb_image_write.h>
 
 #include "raytracer/core/error.h"
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 #include "temp_dir_test.h"
 
 namespace {

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "raytracer/core/error.h"
-#include "raytracer/io/image_compare.h"
+#include "raytracer/image/image_compare.h"
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/renderer.h"
 #include "raytracer/render/tonemap.h"

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "raytracer/io/image_compare.h"
+#include "raytracer/image/image_compare.h"
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/bsdf.h"
 #include "raytracer/render/renderer.h"

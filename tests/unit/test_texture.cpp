@@ -6,7 +6,7 @@
 #include <string>
 
 #include "raytracer/core/error.h"
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 #include "raytracer/scene/texture.h"
 #include "temp_dir_test.h"
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 #include "raytracer/render/renderer.h"
 
 namespace rt {

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <functional>
 
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 #include "raytracer/render/integrator.h"
 
 namespace rt {

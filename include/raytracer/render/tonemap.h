@@ -4,7 +4,7 @@
 
 #include <cstdint>
 
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 #include "raytracer/scene/scene.h"
 
 namespace rt {

@@ -1,4 +1,4 @@
-#include "raytracer/io/image_compare.h"
+#include "raytracer/image/image_compare.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // The two image tests the project uses (see ../shared/references/*/README.md).
 #pragma once
 
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 
 namespace rt {
 

@@ -1,4 +1,4 @@
-#include "raytracer/io/image.h"
+#include "raytracer/image/image.h"
 
 #include <algorithm>
 #include <cctype>
