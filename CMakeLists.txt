@@ -49,6 +49,9 @@ set(RT_GEOMETRY_SOURCES
 set(RT_IMAGE_SOURCES
   src/image/image.cpp
   src/image/image_compare.cpp
+  src/image/exr.cpp
+  src/image/film.cpp
+  src/image/film_file.cpp
 )
 set(RT_SCENE_SOURCES
   src/scene/camera.cpp
@@ -82,6 +85,9 @@ set(RT_RENDER_SOURCES
 )
 set(RT_CLI_SOURCES
   src/cli/options.cpp
+  src/cli/output_file.cpp
+  src/cli/film_render.cpp
+  src/cli/mpi_render.cpp
   src/cli/run.cpp
 )
 
@@ -94,7 +100,21 @@ target_compile_definitions(raytracer_lib PUBLIC
   RAYTRACER_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(raytracer_lib
   PUBLIC rt_options Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader rt_stb)
+  PRIVATE nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader rt_stb OpenEXR::OpenEXR)
+
+# MPI (Open MPI from Debian: libopenmpi-dev) when CMake finds it; the plain
+# build needs none. Without it, a raytracer started by mpirun says so.
+option(RAYTRACER_MPI "Build MPI support (mpirun -np N raytracer ...) when MPI is found" ON)
+if(RAYTRACER_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    target_compile_definitions(raytracer_lib PRIVATE RAYTRACER_HAVE_MPI)
+    target_link_libraries(raytracer_lib PRIVATE MPI::MPI_CXX)
+    message(STATUS "MPI found: mpirun -np N raytracer ... shares renders between ranks")
+  else()
+    message(STATUS "MPI not found (install libopenmpi-dev for mpirun support); building without it")
+  endif()
+endif()
 
 add_executable(raytracer src/main.cpp)
 target_link_libraries(raytracer PRIVATE raytracer_lib)

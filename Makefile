@@ -49,3 +49,17 @@ bench-pt: build
 
 clean:
 	rm -rf $(BUILD_DIR)
+
+# Farm render on a private one-node Slurm on 127.0.0.1 (root; installs
+# slurm-wlm and munge if missing): a 16-part job array + merge, compared byte
+# for byte with a one-process render. Not part of `make test`.
+.PHONY: test-cluster
+test-cluster: build
+	@bash tests/cluster/run.sh $(BUILD_DIR)
+
+# Issue 8's scale-out figures in one run: MPI 2 ranks x 1 thread against 1,
+# checkpoint overhead, 16 farm parts against one process (bytes compared).
+SCALE_SPP ?= 1024
+.PHONY: bench-scale
+bench-scale: build
+	@python3 tests/bench/bench_scale.py --build $(BUILD_DIR) --spp $(SCALE_SPP)

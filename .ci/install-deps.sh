@@ -6,7 +6,8 @@
 set -euo pipefail
 
 packages=(cmake ninja-build g++ make pkg-config
-          nlohmann-json3-dev libtinyobjloader-dev libstb-dev libgtest-dev libbenchmark-dev)
+          nlohmann-json3-dev libtinyobjloader-dev libstb-dev libopenexr-dev libgtest-dev libbenchmark-dev
+          libopenmpi-dev openmpi-bin)
 
 if ! command -v dpkg-query >/dev/null 2>&1; then
     echo "install-deps: not a Debian/Ubuntu system; make sure these are installed: ${packages[*]}" >&2

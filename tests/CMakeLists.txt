@@ -10,6 +10,7 @@ set(RT_TEST_SOURCES
   unit/test_scene_loader.cpp
   unit/test_image_io.cpp
   unit/test_image_compare.cpp
+  unit/test_exr.cpp
   unit/test_texture.cpp
   unit/test_obj_loader.cpp
   unit/test_mtl.cpp
@@ -44,6 +45,22 @@ add_test(NAME Robustness.MutatedScenes
 add_test(NAME Robustness.MutatedPathTracedScene
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mutate_scenes.py $<TARGET_FILE:raytracer>
                  ${CMAKE_CURRENT_SOURCE_DIR}/references/pathtracing/emissive_spheres.json)
+
+# Farm parts, merge and checkpoints (SIGKILL at 10/50/90%) give the bytes of
+# the one-process render; every bad part or checkpoint is one clear error.
+add_test(NAME Distributed.SplitRender
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/distributed/split_render.py $<TARGET_FILE:raytracer>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/references/pathtracing/cornell_diffuse.json)
+
+# mpirun -np 2 and 3 (x 1 and 2 threads) give the one-process bytes; a killed
+# rank ends the job without output. Loopback only; skipped without MPI.
+add_library(loopback_only MODULE distributed/loopback_only.cpp)
+target_link_libraries(loopback_only PRIVATE ${CMAKE_DL_LIBS})
+add_test(NAME Distributed.MpiRender
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/distributed/mpi_render.py $<TARGET_FILE:raytracer>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/references/pathtracing/cornell_diffuse.json
+                 $<TARGET_FILE:loopback_only>)
+set_tests_properties(Distributed.MpiRender PROPERTIES SKIP_RETURN_CODE 77)
 
 # TestSuite scenes against the independent float64 Python renderer.
 add_test(NAME IndependentReference.TestSuite

@@ -13,7 +13,7 @@ const char *usageText() {
     return "usage: raytracer SCENE.json [SAMPLES] [OUTPUT] [options]\n"
            "\n"
            "  SAMPLES        camera rays (paths) per pixel, default 1 (through the pixel centre)\n"
-           "  OUTPUT         image path; .ppm (default), .png or .pfm; default: the scene's name\n"
+           "  OUTPUT         image path; .ppm (default), .png, .pfm or .exr; default: the scene's name\n"
            "\n"
            "options:\n"
            "  --threads N    worker threads (default: all hardware threads)\n"
@@ -28,11 +28,23 @@ const char *usageText() {
            "                 SAMPLES is then the most a pixel takes (e.g. E = 0.01)\n"
            "  --time SECONDS render whole passes while the next one fits in SECONDS; SAMPLES is the\n"
            "                 most a pixel takes (default with --time: 1048576)\n"
+           "  --part K/N     render part K of N (every N-th tile from K) into OUTPUT, a partial film\n"
+           "                 (.exr); `raytracer merge` joins the N parts into the final image\n"
+           "  --checkpoint FILE\n"
+           "                 save finished tiles to FILE (.exr) every --checkpoint-every seconds and\n"
+           "                 on Ctrl-C/SIGTERM; run the same command again to resume from it\n"
+           "  --checkpoint-every SECONDS  (default 60)\n"
+           "  --exr-float    write .exr output as 32-bit float instead of half\n"
            "  --ascii        write PPM as ASCII P3 instead of binary P6\n"
            "  --quiet        no progress or summary on stderr\n"
            "  --timings      also report the milliseconds spent loading, building the BVH, rendering and writing\n"
            "  --help         this text\n"
-           "  --version      the version\n";
+           "  --version      the version\n"
+           "\n"
+           "       raytracer merge PART.exr... -o OUTPUT [--exr-float] [--ascii] [--quiet]\n"
+           "\n"
+           "  checks that the parts are all the parts of one render and writes OUTPUT (.ppm, .png,\n"
+           "  .pfm or .exr), byte for byte the image one process would have written\n";
 }
 
 namespace {
@@ -60,6 +72,53 @@ double parsePositiveNumber(const std::string &text, const std::string &what, boo
     return v;
 }
 
+void parsePart(const std::string &text, CommandLine *cl) {
+    const std::string expected = "--part must be K/N with 1 <= K <= N, got \"" + text + "\"";
+    size_t slash = text.find('/');
+    if (slash == std::string::npos) throw InputError(expected);
+    long long k = 0, n = 0;
+    try {
+        k = parseInteger(text.substr(0, slash), "--part K", 0, 1 << 24);
+        n = parseInteger(text.substr(slash + 1), "--part N", 0, 1 << 24);
+    } catch (const InputError &) {
+        throw InputError(expected);
+    }
+    if (n < 1 || k < 1 || k > n) throw InputError(expected);
+    cl->part = int(k);
+    cl->parts = int(n);
+}
+
+// `raytracer merge PART... -o OUTPUT [options]`.
+CommandLine parseMerge(const std::vector<std::string> &arguments) {
+    CommandLine cl;
+    cl.merge = true;
+    for (size_t i = 1; i < arguments.size(); ++i) {
+        const std::string &a = arguments[i];
+        if (a == "-o" || a == "--output") {
+            if (i + 1 >= arguments.size()) throw InputError("merge: " + a + " needs a value");
+            cl.outputPath = arguments[++i];
+        } else if (a == "--exr-float") {
+            cl.exrFloat = true;
+        } else if (a == "--ascii") {
+            cl.ascii = true;
+        } else if (a == "--quiet" || a == "-q") {
+            cl.quiet = true;
+        } else if (a == "--help" || a == "-h") {
+            cl.help = true;
+        } else if (a.size() > 1 && a[0] == '-') {
+            throw InputError("merge: unknown option \"" + a + "\" (see --help)");
+        } else {
+            cl.mergeInputs.push_back(a);
+        }
+    }
+    if (cl.help) return cl;
+    if (cl.mergeInputs.empty()) throw InputError("merge: no part files given (usage: raytracer merge PART.exr... -o OUTPUT)");
+    if (cl.outputPath.empty()) throw InputError("merge: no output given (-o OUTPUT)");
+    if (!imageFormatFromPath(cl.outputPath, &cl.format))
+        throw InputError("merge: output \"" + cl.outputPath + "\": unknown image extension (use .ppm, .png, .pfm or .exr)");
+    return cl;
+}
+
 SamplerKind parseSampler(const std::string &text) {
     if (text == "zsobol") return SamplerKind::ZSobol;
     if (text == "stratified") return SamplerKind::Stratified;
@@ -69,6 +128,7 @@ SamplerKind parseSampler(const std::string &text) {
 }  // namespace
 
 CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
+    if (!arguments.empty() && arguments[0] == "merge") return parseMerge(arguments);
     CommandLine cl;
     std::vector<std::string> positional;
     for (size_t i = 0; i < arguments.size(); ++i) {
@@ -94,6 +154,15 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
             cl.noiseThreshold = parsePositiveNumber(a.substr(18), "--noise-threshold", true);
         else if (a == "--time") cl.timeBudgetSeconds = parsePositiveNumber(value("--time"), "--time", false);
         else if (a.rfind("--time=", 0) == 0) cl.timeBudgetSeconds = parsePositiveNumber(a.substr(7), "--time", false);
+        else if (a == "--part") parsePart(value("--part"), &cl);
+        else if (a.rfind("--part=", 0) == 0) parsePart(a.substr(7), &cl);
+        else if (a == "--checkpoint") cl.checkpointPath = value("--checkpoint");
+        else if (a.rfind("--checkpoint=", 0) == 0) cl.checkpointPath = a.substr(13);
+        else if (a == "--checkpoint-every")
+            cl.checkpointSeconds = parsePositiveNumber(value("--checkpoint-every"), "--checkpoint-every", false);
+        else if (a.rfind("--checkpoint-every=", 0) == 0)
+            cl.checkpointSeconds = parsePositiveNumber(a.substr(19), "--checkpoint-every", false);
+        else if (a == "--exr-float") cl.exrFloat = true;
         else if (a.size() > 1 && a[0] == '-') throw InputError("unknown option \"" + a + "\" (see --help)");
         else positional.push_back(a);
     }
@@ -110,10 +179,16 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
         output += ".ppm";
     } else if (!imageFormatFromPath(output, &cl.format)) {
         throw InputError("OUTPUT \"" + output + "\": unknown image extension \"" + outputPath.extension().string() +
-                         "\" (use .ppm, .png or .pfm)");
+                         "\" (use .ppm, .png, .pfm or .exr)");
     }
     imageFormatFromPath(output, &cl.format);
     cl.outputPath = output;
+    const bool splitOrResumable = cl.parts > 0 || !cl.checkpointPath.empty();
+    if (splitOrResumable && cl.timeBudgetSeconds > 0)
+        throw InputError(std::string(cl.parts > 0 ? "--part" : "--checkpoint") +
+                         " cannot be used with --time: a time budget makes the image depend on the machine's speed");
+    if (cl.parts > 0 && cl.format != ImageFormat::EXR)
+        throw InputError("with --part, OUTPUT is a partial film and must end in .exr, got \"" + output + "\"");
     return cl;
 }
 

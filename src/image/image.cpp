@@ -15,6 +15,7 @@
 #include <stb/stb_image_write.h>
 
 #include "raytracer/core/error.h"
+#include "raytracer/image/exr.h"
 
 namespace rt {
 
@@ -301,6 +302,33 @@ RgbImage readWithStb(const std::string &path, const std::string &data) {
     return image;
 }
 
+// EXR through OpenEXR (exr.cpp): channels R, G, B of any float type, or Y
+// alone as grey.
+RgbImage readExrRgb(const std::string &path) {
+    ExrFile file = readExrFile(path);
+    const ExrFile::Channel *rgb[3] = {file.find("R"), file.find("G"), file.find("B")};
+    if (!rgb[0] || !rgb[1] || !rgb[2]) {
+        const ExrFile::Channel *grey = file.find("Y");
+        if (!grey) {
+            std::string names;
+            for (const ExrFile::Channel &channel : file.channels) names += (names.empty() ? "" : ", ") + channel.name;
+            fail(path, "no R, G, B (or Y) channels; the file has " + (names.empty() ? "none" : names));
+        }
+        rgb[0] = rgb[1] = rgb[2] = grey;
+    }
+    for (const ExrFile::Channel *channel : rgb)
+        if (channel->type == ExrFile::PixelType::Uint)
+            fail(path, "channel " + channel->name + " holds integers, not colours");
+    RgbImage image;
+    image.width = file.width;
+    image.height = file.height;
+    size_t count = size_t(file.width) * size_t(file.height);
+    image.pixels.resize(count * 3);
+    for (size_t p = 0; p < count; ++p)
+        for (size_t c = 0; c < 3; ++c) image.pixels[p * 3 + c] = rgb[c]->floats[p];
+    return image;
+}
+
 void appendToString(void *context, void *data, int size) {
     static_cast<std::string *>(context)->append(static_cast<const char *>(data), size_t(size));
 }
@@ -316,6 +344,7 @@ bool imageFormatFromPath(const std::string &path, ImageFormat *format) {
     if (extension == "ppm") *format = ImageFormat::PPM;
     else if (extension == "png") *format = ImageFormat::PNG;
     else if (extension == "pfm") *format = ImageFormat::PFM;
+    else if (extension == "exr") *format = ImageFormat::EXR;
     else return false;
     return true;
 }
@@ -369,6 +398,8 @@ void writePFM(const std::string &path, const RgbImage &image) {
 }
 
 RgbImage readImage(const std::string &path) {
+    // Checked before reading the file into memory: OpenEXR reads it itself.
+    if (isExrFile(path)) return readExrRgb(path);
     std::string data = readWholeFile(path);
     if (data.size() >= 2 && data[0] == 'P') {
         char kind = data[1];

@@ -146,6 +146,7 @@ ObjMesh loadObj(const std::string &path) {
     std::set<std::string> loadedLibraries;
     for (const ObjScan::Library &library : scan.libraries) {
         if (!loadedLibraries.insert(library.path).second) continue;
+        mesh.libraries.push_back(library.path);
         loadLibrary(library.path, path + ":" + std::to_string(library.line) + ": ", &libraryMaterials, &byName, &mesh.materials);
     }
     // tinyobjloader looks names up when it meets usemtl, so one before the

@@ -51,6 +51,7 @@ public:
     }
 
     Scene load(const nlohmann::json &document) {
+        scene_.sourceFiles.push_back(diagnostics_.file);
         JsonObject root(document, "", diagnostics_);
         scene_.settings.mode = lookupName<RenderMode>(
             root, "rendermode", "phong",
@@ -253,6 +254,8 @@ private:
         ObjMesh mesh;
         try {
             mesh = loadObj(path);
+            scene_.sourceFiles.push_back(path);
+            scene_.sourceFiles.insert(scene_.sourceFiles.end(), mesh.libraries.begin(), mesh.libraries.end());
         } catch (const InputError &e) {
             // The OBJ loader names the OBJ/MTL file and line; add where in the scene it came from.
             throw InputError(std::string(e.what()) + " (" + diagnostics_.file + ": " + s.pathOf("filename") + ")");
@@ -406,6 +409,7 @@ private:
         } catch (const InputError &e) {
             throw InputError(std::string(e.what()) + " (" + diagnostics_.file + ": " + where.pathOf(key) + ")");
         }
+        scene_.sourceFiles.push_back(path);
         int index = int(scene_.textures.size() - 1);
         textureIds_[id] = index;
         return index;

@@ -13,17 +13,7 @@ namespace rt {
 
 namespace {
 
-struct Tile {
-    int x0, y0, x1, y1;
-};
-
-std::vector<Tile> makeTiles(int width, int height, int size) {
-    std::vector<Tile> tiles;
-    for (int y = 0; y < height; y += size)
-        for (int x = 0; x < width; x += size)
-            tiles.push_back({x, y, std::min(x + size, width), std::min(y + size, height)});
-    return tiles;
-}
+using Tile = TileBounds;
 
 // Rays cast and NaN/Inf samples dropped, per worker.
 struct TileCounts {
@@ -83,15 +73,20 @@ public:
     // stopped, into `pixels` (one per pixel of the tile, rows of the tile's
     // width). With adaptive sampling it decides at every checkpoint of
     // nextCheckpoint() from kFirstAdaptiveCheckpoint on within (first, last].
-    void render(const Tile &tile, int first, int last, PixelAccumulator *pixels, TileCounts *counts) const {
+    // Returns false, with the tile unfinished, when `cancel` is set.
+    bool render(const Tile &tile, int first, int last, PixelAccumulator *pixels, TileCounts *counts,
+                const std::atomic<bool> *cancel) const {
         for (int s = first; s < last;) {
             int end = last;
             if (adaptive()) end = std::min(last, std::max(nextCheckpoint(s, spp_), kFirstAdaptiveCheckpoint));
-            for (int y = tile.y0; y < tile.y1; y += 2)
+            for (int y = tile.y0; y < tile.y1; y += 2) {
+                if (cancel && cancel->load(std::memory_order_relaxed)) return false;
                 for (int x = tile.x0; x < tile.x1; x += 4) renderBlock(tile, x, y, s, end, pixels, counts);
+            }
             if (adaptive() && end >= kFirstAdaptiveCheckpoint && end < spp_) stopConverged(tile, pixels);
             s = end;
         }
+        return true;
     }
 
 private:
@@ -237,13 +232,17 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
                  const TileSink &sink, RenderStatistics *statistics) {
     const int tileSize = std::max(options.tileSize, 1);
     const Camera &camera = scene.camera;
-    std::vector<Tile> tiles = makeTiles(camera.width(), camera.height(), tileSize);
+    const TileGrid grid(camera.width(), camera.height(), tileSize);
+    const size_t tileCount = size_t(grid.tileCount());
     const TileRenderer renderer(scene, integrator, options);
     const int spp = std::max(options.samplesPerPixel, 1);
     const bool timed = options.timeBudgetSeconds > 0;
 
     int threadCount = options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency());
-    threadCount = std::max(1, std::min(threadCount, int(tiles.size())));
+    threadCount = std::max(1, std::min(threadCount, int(tileCount)));
+    if (timed && options.nextTile) throw std::logic_error("renderTiles: a time budget renders every tile");
+    const std::atomic<bool> *cancel = options.cancel;
+    auto cancelled = [cancel]() { return cancel && cancel->load(std::memory_order_relaxed); };
 
     std::atomic<size_t> nextTile{0};
     std::atomic<size_t> tilesDone{0};
@@ -258,19 +257,22 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
     struct Scratch {
         std::vector<PixelAccumulator> pixels;
         std::vector<float> rgb;
+        std::vector<uint32_t> samples;
     };
-    auto forEachTile = [&](const std::function<void(const Tile &, size_t, Scratch &, TileCounts *)> &task) {
+    auto forEachTile = [&](const std::function<void(const Tile &, size_t, Scratch &, TileCounts *)> &task,
+                           const std::function<int()> &source) {
         nextTile = 0;
         tilesDone = 0;
         auto work = [&]() {
             Scratch scratch;
             scratch.rgb.resize(largestTile * 3);
+            scratch.samples.resize(largestTile);
             TileCounts counts;
-            for (;;) {
-                size_t t = nextTile.fetch_add(1, std::memory_order_relaxed);
-                if (t >= tiles.size()) break;
+            while (!cancelled()) {
+                size_t t = source ? size_t(std::max(source(), -1)) : nextTile.fetch_add(1, std::memory_order_relaxed);
+                if (t >= tileCount) break;
                 TileCounts tileCounts;
-                task(tiles[t], t, scratch, &tileCounts);
+                task(grid.tile(int(t)), t, scratch, &tileCounts);
                 tilesDone.fetch_add(1, std::memory_order_release);
                 totalRays.fetch_add(tileCounts.rays, std::memory_order_relaxed);
                 counts.bad += tileCounts.bad;
@@ -281,24 +283,26 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
         if (options.progress) {
             report = [&]() {
                 double fraction = timed ? std::min(elapsed() / options.timeBudgetSeconds, 1.0)
-                                        : double(tilesDone.load()) / double(tiles.size());
+                                        : double(size_t(options.tilesDoneBefore) + tilesDone.load()) /
+                                              double(options.tileTotal > 0 ? size_t(options.tileTotal) : tileCount);
                 options.progress(fraction, totalRays.load());
             };
         }
         runWorkers(threadCount, work, report);
     };
     // The mean of each pixel of a finished tile to the sink.
-    auto finishTile = [&](const Tile &tile, const PixelAccumulator *pixels, float *rgb) {
-        size_t count = size_t(tile.x1 - tile.x0) * size_t(tile.y1 - tile.y0);
+    auto finishTile = [&](const Tile &tile, size_t t, const PixelAccumulator *pixels, Scratch &scratch) {
+        size_t count = size_t(tile.pixelCount());
         uint64_t samples = 0;
         int most = 0;
         for (size_t i = 0; i < count; ++i) {
             Color mean = pixels[i].sum / Float(std::max(pixels[i].samples, 1));
-            for (int c = 0; c < 3; ++c) rgb[i * 3 + size_t(c)] = float(mean[c]);
+            for (int c = 0; c < 3; ++c) scratch.rgb[i * 3 + size_t(c)] = float(mean[c]);
+            scratch.samples[i] = uint32_t(pixels[i].samples);
             samples += uint64_t(pixels[i].samples);
             most = std::max(most, pixels[i].samples);
         }
-        sink(tile.x0, tile.y0, tile.x1, tile.y1, rgb);
+        sink(int(t), tile, scratch.rgb.data(), scratch.samples.data());
         totalSamples.fetch_add(samples, std::memory_order_relaxed);
         int seen = mostSamples.load(std::memory_order_relaxed);
         while (most > seen && !mostSamples.compare_exchange_weak(seen, most, std::memory_order_relaxed)) {
@@ -308,24 +312,29 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
     int passes = 1;
     if (!timed) {
         // One sweep: each worker keeps one tile's accumulators.
-        forEachTile([&](const Tile &tile, size_t, Scratch &scratch, TileCounts *counts) {
-            scratch.pixels.assign(largestTile, PixelAccumulator());
-            renderer.render(tile, 0, spp, scratch.pixels.data(), counts);
-            finishTile(tile, scratch.pixels.data(), scratch.rgb.data());
-        });
+        forEachTile(
+            [&](const Tile &tile, size_t t, Scratch &scratch, TileCounts *counts) {
+                scratch.pixels.assign(largestTile, PixelAccumulator());
+                if (renderer.render(tile, 0, spp, scratch.pixels.data(), counts, cancel))
+                    finishTile(tile, t, scratch.pixels.data(), scratch);
+            },
+            options.nextTile);
     } else {
         // The whole image's accumulators, tile after tile, kept from pass to
         // pass. A pass ends at a checkpoint, so adaptive sampling decides
         // as it would in one sweep.
-        std::vector<PixelAccumulator> pixels(tiles.size() * largestTile);
+        std::vector<PixelAccumulator> pixels(tileCount * largestTile);
         int done = 0;
         passes = 0;
         for (;;) {
             const int end = nextCheckpoint(done, spp);
             const double passStart = elapsed();
-            forEachTile([&](const Tile &tile, size_t t, Scratch &, TileCounts *counts) {
-                renderer.render(tile, done, end, &pixels[t * largestTile], counts);
-            });
+            forEachTile(
+                [&](const Tile &tile, size_t t, Scratch &, TileCounts *counts) {
+                    renderer.render(tile, done, end, &pixels[t * largestTile], counts, cancel);
+                },
+                nullptr);
+            if (cancelled()) break;
             ++passes;
             const double passSeconds = elapsed() - passStart;
             const int previous = done;
@@ -336,9 +345,11 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
             double expected = passSeconds * double(following - done) / double(done - previous);
             if (elapsed() + expected > options.timeBudgetSeconds) break;
         }
-        forEachTile([&](const Tile &tile, size_t t, Scratch &scratch, TileCounts *) {
-            finishTile(tile, &pixels[t * largestTile], scratch.rgb.data());
-        });
+        if (!cancelled()) {
+            forEachTile([&](const Tile &tile, size_t t, Scratch &scratch,
+                            TileCounts *) { finishTile(tile, t, &pixels[t * largestTile], scratch); },
+                        nullptr);
+        }
     }
 
     if (statistics) {
@@ -353,14 +364,26 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
     }
 }
 
+Film renderFilm(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
+                RenderStatistics *statistics) {
+    Film film(TileGrid(scene.camera.width(), scene.camera.height(), options.tileSize));
+    renderTiles(
+        scene, integrator, options,
+        [&](int index, const TileBounds &, const float *rgb, const uint32_t *samples) {
+            film.setTile(index, rgb, samples);
+        },
+        statistics);
+    return film;
+}
+
 RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
                 RenderStatistics *statistics) {
     RgbImage image(scene.camera.width(), scene.camera.height());
     renderTiles(
         scene, integrator, options,
-        [&](int x0, int y0, int x1, int y1, const float *rgb) {
-            size_t row = size_t(x1 - x0) * 3;
-            for (int y = y0; y < y1; ++y, rgb += row) std::copy(rgb, rgb + row, &image.at(x0, y, 0));
+        [&](int, const TileBounds &b, const float *rgb, const uint32_t *) {
+            size_t row = size_t(b.x1 - b.x0) * 3;
+            for (int y = b.y0; y < b.y1; ++y, rgb += row) std::copy(rgb, rgb + row, &image.at(b.x0, y, 0));
         },
         statistics);
     return image;
@@ -375,10 +398,10 @@ Rgb8Image renderDisplay(const Scene &scene, const Integrator &integrator, const 
     const DisplayMapping mapping(scene.settings, integrator.toneMapped());
     renderTiles(
         scene, integrator, options,
-        [&](int x0, int y0, int x1, int y1, const float *rgb) {
-            size_t row = size_t(x1 - x0) * 3;
-            for (int y = y0; y < y1; ++y, rgb += row)
-                mapping.apply(rgb, row, &image.pixels[(size_t(y) * size_t(image.width) + size_t(x0)) * 3]);
+        [&](int, const TileBounds &b, const float *rgb, const uint32_t *) {
+            size_t row = size_t(b.x1 - b.x0) * 3;
+            for (int y = b.y0; y < b.y1; ++y, rgb += row)
+                mapping.apply(rgb, row, &image.pixels[(size_t(y) * size_t(image.width) + size_t(b.x0)) * 3]);
         },
         statistics);
     return image;

@@ -1,8 +1,10 @@
 // The command line of SCENE_FORMAT.md:
 //   raytracer SCENE.json [SAMPLES] [OUTPUT] [--threads N] [--seed S]
 //             [--sampler stratified|zsobol] [--noise-threshold E]
-//             [--time SECONDS] [--ascii] [--quiet] [--timings] [--help]
-//             [--version]
+//             [--time SECONDS] [--part K/N] [--checkpoint FILE]
+//             [--checkpoint-every SECONDS] [--exr-float] [--ascii]
+//             [--quiet] [--timings] [--help] [--version]
+//   raytracer merge PART.exr... -o OUTPUT [--exr-float] [--ascii] [--quiet]
 #pragma once
 
 #include <cstdint>
@@ -29,6 +31,15 @@ struct CommandLine {
     bool timings = false;  // phase times on stderr
     bool help = false;
     bool version = false;
+
+    // Render farms and long renders (docs/scale-out.md).
+    int part = 0, parts = 0;          // --part K/N: render part K of N into a partial film
+    std::string checkpointPath;       // --checkpoint FILE
+    double checkpointSeconds = 60;    // --checkpoint-every SECONDS
+    bool exrFloat = false;            // --exr-float: 32-bit float EXR channels instead of half
+    // `raytracer merge PART... -o OUTPUT`: the parts, merged into OUTPUT.
+    bool merge = false;
+    std::vector<std::string> mergeInputs;
 };
 
 // Throws InputError with a one-line reason for a bad command line.

@@ -1,5 +1,6 @@
-// Image files in and out: PPM (P3/P6), PNG, PFM written; PPM, PFM, PNG and
-// JPEG read. Pixels are RGB, row 0 = the TOP row of the picture.
+// Image files in and out: PPM (P3/P6), PNG, PFM written; PPM, PFM, PNG,
+// JPEG and EXR read (EXR is written by image/exr.h). Pixels are RGB, row 0 =
+// the TOP row of the picture.
 #pragma once
 
 #include <cstdint>
@@ -52,9 +53,9 @@ struct Rgb8Image {
     std::vector<uint8_t, UninitializedAllocator<uint8_t>> pixels;  // 3 bytes per pixel
 };
 
-enum class ImageFormat { PPM, PNG, PFM };
+enum class ImageFormat { PPM, PNG, PFM, EXR };
 
-// Format from the path's extension (.ppm, .png, .pfm, case-insensitive).
+// Format from the path's extension (.ppm, .png, .pfm, .exr, case-insensitive).
 // Returns false for any other extension.
 bool imageFormatFromPath(const std::string &path, ImageFormat *format);
 
@@ -66,8 +67,9 @@ void writePNG(const std::string &path, const Rgb8Image &image);
 // format requires.
 void writePFM(const std::string &path, const RgbImage &image);
 
-// Reads any supported file (by content for PPM/PFM, stb_image for PNG/JPEG).
-// 8-bit images come back as byte / maxval. Throws InputError naming the file
+// Reads any supported file (by content for PPM/PFM and EXR, stb_image for
+// PNG/JPEG). 8-bit images come back as byte / maxval; EXR gives its R, G, B
+// channels (half or float), or Y as grey. Throws InputError naming the file
 // (and, for a malformed P3, the line).
 RgbImage readImage(const std::string &path);
 

@@ -51,6 +51,7 @@ struct ObjMesh {
     };
     std::vector<Triangle> triangles;
     std::vector<MtlMaterial> materials;
+    std::vector<std::string> libraries;  // the MTL files read, in order
 };
 
 // Loads an OBJ (and the MTL files it names, relative to the OBJ's folder).

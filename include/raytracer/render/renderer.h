@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 
+#include "raytracer/image/film.h"
 #include "raytracer/image/image.h"
 #include "raytracer/render/integrator.h"
 
@@ -38,6 +39,17 @@ struct RenderOptions {
     // Called from the rendering thread that owns progress reporting, roughly
     // every 100 ms, with the fraction done; may be empty.
     std::function<void(double fraction, uint64_t rays)> progress;
+    // Which tiles to render (of TileGrid(width, height, tileSize)): when set,
+    // each worker calls it for its next tile index until it returns -1 (it
+    // must be thread-safe); otherwise every tile once. Not with a time budget.
+    std::function<int()> nextTile;
+    // For progress with nextTile: of tileTotal tiles (0: the whole grid),
+    // tilesDoneBefore were finished before this render started.
+    int tileTotal = 0;
+    int tilesDoneBefore = 0;
+    // When set and true, workers take no new tile and drop the tile in hand:
+    // an interrupted render's finished tiles are all whole.
+    const std::atomic<bool> *cancel = nullptr;
 };
 
 struct RenderStatistics {
@@ -56,15 +68,20 @@ struct RenderStatistics {
 int nextCheckpoint(int samples, int maxSamples);
 constexpr int kFirstAdaptiveCheckpoint = 16;
 
-// A finished tile [x0, x1) x [y0, y1): linear radiance per pixel (the mean
-// of its samples; a dropped NaN/Inf sample contributes nothing), 3 floats a
-// pixel, row-major within the tile. Called from the worker threads, each
-// tile once; tiles never overlap.
-using TileSink = std::function<void(int x0, int y0, int x1, int y1, const float *rgb)>;
+// A finished tile: its index in the TileGrid, its bounds, linear radiance
+// per pixel (the mean of its samples; a dropped NaN/Inf sample contributes
+// nothing), 3 floats a pixel, and each pixel's sample count, row-major
+// within the tile. Called from the worker threads, each tile once.
+using TileSink = std::function<void(int index, const TileBounds &bounds, const float *rgb, const uint32_t *samples)>;
 
 // Renders the scene's camera view tile by tile into `sink`.
 void renderTiles(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
                  const TileSink &sink, RenderStatistics *statistics);
+
+// The rendered tiles as a film (all of them unless options.nextTile says
+// otherwise).
+Film renderFilm(const Scene &scene, const Integrator &integrator, const RenderOptions &options,
+                RenderStatistics *statistics);
 
 // The whole view as linear radiance.
 RgbImage render(const Scene &scene, const Integrator &integrator, const RenderOptions &options,

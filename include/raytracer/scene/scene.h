@@ -62,6 +62,10 @@ public:
     Camera camera;
     std::vector<Material> materials;
     std::vector<Texture> textures;
+    // Every file the scene was read from (the JSON, OBJ and MTL files,
+    // textures), in the order read: what a partial film or checkpoint hashes
+    // to tell whether it belongs to this scene.
+    std::vector<std::string> sourceFiles;
     std::vector<Light> lights;
     std::vector<Sphere> spheres;
     std::vector<Cylinder> cylinders;
