@@ -151,7 +151,21 @@ bool unpackInto(const std::vector<unsigned char> &bytes, Film *film) {
     return true;
 }
 
-void pause() { std::this_thread::sleep_for(std::chrono::microseconds(500)); }
+// The communication thread's wait between polls when nothing happened: it
+// shares a core with a render thread, so it backs off from 50 us to 4 ms
+// (about 250 wake-ups a second in steady state; a request waits at most
+// that long, while a tile takes far longer).
+class Backoff {
+public:
+    void reset() { wait_ = std::chrono::microseconds(50); }
+    void pause() {
+        std::this_thread::sleep_for(wait_);
+        wait_ = std::min(wait_ * 2, std::chrono::microseconds(4000));
+    }
+
+private:
+    std::chrono::microseconds wait_{50};
+};
 
 // Whether every rank got here without an error; a rank's own error is
 // printed by that rank (rank 0's also for the others' sake).
@@ -211,6 +225,7 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
         bool requested = false, noMore = false;
         MPI_Request workRequest = MPI_REQUEST_NULL;
         std::vector<int> work(size_t(threads) * 2);
+        Backoff backoff;
         for (;;) {
             bool idle = true;
             if (!noMore && !requested && queue.size() < size_t(threads)) {
@@ -243,7 +258,8 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
                 idle = false;
             }
             if (last && noMore) break;
-            if (idle) pause();
+            if (idle) backoff.pause();
+            else backoff.reset();
         }
         renderer.join();
         uint64_t counts[2] = {stats.rays, stats.badSamples};
@@ -276,6 +292,7 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
     std::vector<unsigned char> buffer;
     auto lastReport = start;
     std::string protocolError;
+    Backoff backoff;
     while (working > 0 || !renderDone.load()) {
         int flag = 0;
         MPI_Status status;
@@ -294,9 +311,10 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
                              ranks);
                 std::fflush(stderr);
             }
-            pause();
+            backoff.pause();
             continue;
         }
+        backoff.reset();
         const int source = status.MPI_SOURCE;
         if (status.MPI_TAG == kRequest) {
             int wanted = 0;
