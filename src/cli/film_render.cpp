@@ -35,9 +35,8 @@ std::string hex64(uint64_t v) {
 std::string previousCheckpoint(const std::string &path) { return path + ".prev"; }
 std::string nextCheckpointFile(const std::string &path) { return path + ".next"; }
 
-// The checkpoint to resume from: FILE if it is whole, else FILE.prev. Nothing
-// (an empty film) when neither exists. A checkpoint of another render is an
-// error: the user decides what to throw away.
+}  // namespace
+
 bool loadCheckpoint(const std::string &path, const FilmIdentity &identity, FilmFile *out) {
     std::error_code ec;
     std::string firstError;
@@ -81,6 +80,42 @@ void removeCheckpoint(const std::string &path) {
     for (const std::string &p : {path, previousCheckpoint(path), nextCheckpointFile(path), previousCheckpoint(path) + ".link"})
         fs::remove(p, ec);
 }
+
+CheckpointSaver::CheckpointSaver(const std::string &path, double seconds, const std::atomic<bool> *stop,
+                                 std::function<FilmFile()> snapshot)
+    : thread_([this, path, seconds, stop, snapshot]() {
+          auto last = std::chrono::steady_clock::now();
+          std::unique_lock<std::mutex> lock(mutex_);
+          std::string error;
+          for (;;) {
+              auto due = last + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(seconds));
+              // Wakes every 50 ms too: a signal handler cannot notify.
+              wake_.wait_until(lock, std::min(due, std::chrono::steady_clock::now() + std::chrono::milliseconds(50)));
+              if (finished_ || (stop && stop->load())) return;
+              if (std::chrono::steady_clock::now() < due) continue;
+              lock.unlock();
+              try {
+                  saveCheckpoint(path, snapshot());
+              } catch (const InputError &e) {
+                  if (error.empty()) warn(std::string(e.what()) + "; the render goes on without checkpoints");
+                  error = e.what();
+              }
+              last = std::chrono::steady_clock::now();
+              lock.lock();
+          }
+      }) {}
+
+CheckpointSaver::~CheckpointSaver() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        finished_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+}
+
+namespace {
 
 std::string formatDuration(double seconds) {
     char buffer[32];
@@ -226,60 +261,13 @@ int renderThroughFilm(const CommandLine &cl, const Scene &scene, const Integrato
         return copy;
     };
 
-    // Saves every checkpointSeconds from a thread of its own; the renderer's
-    // threads only ever wait for the mutex while a tile is copied in.
-    std::mutex waitMutex;
-    std::condition_variable wake;
-    bool finished = false;
-    std::string saveError;
-    std::thread saver;
-    if (checkpointing) {
-        saver = std::thread([&]() {
-            auto last = std::chrono::steady_clock::now();
-            std::unique_lock<std::mutex> lock(waitMutex);
-            for (;;) {
-                auto due = last + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                      std::chrono::duration<double>(cl.checkpointSeconds));
-                // Wakes every 50 ms too: a signal handler cannot notify.
-                wake.wait_until(lock, std::min(due, std::chrono::steady_clock::now() + std::chrono::milliseconds(50)));
-                if (finished || options.cancel->load()) return;
-                if (std::chrono::steady_clock::now() < due) continue;
-                lock.unlock();
-                try {
-                    saveCheckpoint(cl.checkpointPath, snapshot());
-                } catch (const InputError &e) {
-                    if (saveError.empty()) warn(std::string(e.what()) + "; the render goes on without checkpoints");
-                    saveError = e.what();
-                }
-                last = std::chrono::steady_clock::now();
-                lock.lock();
-            }
-        });
-    }
-
+    std::unique_ptr<CheckpointSaver> saver;
+    if (checkpointing)
+        saver = std::make_unique<CheckpointSaver>(cl.checkpointPath, cl.checkpointSeconds, options.cancel, snapshot);
     const bool showProgress = attachProgress(cl, &options);
     RenderStatistics stats;
-    try {
-        renderTiles(scene, integrator, options, sink, &stats);
-    } catch (...) {
-        if (saver.joinable()) {
-            {
-                std::lock_guard<std::mutex> lock(waitMutex);
-                finished = true;
-            }
-            wake.notify_all();
-            saver.join();
-        }
-        throw;
-    }
-    if (saver.joinable()) {
-        {
-            std::lock_guard<std::mutex> lock(waitMutex);
-            finished = true;
-        }
-        wake.notify_all();
-        saver.join();
-    }
+    renderTiles(scene, integrator, options, sink, &stats);
+    saver.reset();
     if (showProgress) std::fprintf(stderr, "\r\033[K");
     state.rays += stats.rays;
     state.badSamples += stats.badSamples;

@@ -182,14 +182,30 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
     Scene scene;
     std::unique_ptr<Integrator> integrator;
     std::unique_ptr<TemporaryOutput> output;
+    FilmFile checkpoint;  // rank 0 with --checkpoint: what is saved and resumed
     try {
         if (cl.parts > 0) throw InputError("--part is for schedulers that run one process per part, not for MPI");
         if (cl.timeBudgetSeconds > 0)
             throw InputError("--time cannot be used under MPI: a time budget makes the image depend on the machines");
-        if (!cl.checkpointPath.empty()) throw InputError("--checkpoint is not supported under MPI (yet)");
         scene = loadScene(cl.scenePath);
         integrator = makeIntegrator(scene);
         if (rank == 0) output = std::make_unique<TemporaryOutput>(cl.outputPath);
+        if (rank == 0 && !cl.checkpointPath.empty()) {
+            // The same checkpoint as a one-process render's: either can resume the other.
+            checkpoint.kind = FilmFile::Kind::Checkpoint;
+            checkpoint.identity = makeFilmIdentity(scene, cl);
+            checkpoint.display = makeFilmDisplay(scene, *integrator);
+            checkpoint.film = Film(TileGrid(scene.camera.width(), scene.camera.height(), RenderOptions().tileSize));
+            FilmFile saved;
+            if (loadCheckpoint(cl.checkpointPath, checkpoint.identity, &saved)) {
+                if (saved.film.width() != checkpoint.film.width() || saved.film.height() != checkpoint.film.height())
+                    throw InputError(cl.checkpointPath + ": checkpoint of another image size; delete it");
+                checkpoint.film = std::move(saved.film);
+                checkpoint.rays = saved.rays;
+                checkpoint.badSamples = saved.badSamples;
+                checkpoint.seconds = saved.seconds;
+            }
+        }
     } catch (const InputError &e) {
         error = e.what();
     }
@@ -268,12 +284,32 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
     }
 
     // Rank 0: hands out tiles, renders its share, merges, writes.
-    std::vector<int> all(size_t(grid.tileCount()));
-    for (int t = 0; t < grid.tileCount(); ++t) all[size_t(t)] = t;
-    queue.push(all);
+    const bool checkpointing = !cl.checkpointPath.empty();
+    Film &film = checkpoint.film;
+    if (!checkpointing) film = Film(grid);
+    std::vector<int> todo;
+    for (int t = 0; t < grid.tileCount(); ++t)
+        if (!film.hasTile(t)) todo.push_back(t);
+    if (checkpointing && todo.size() < size_t(grid.tileCount()) && !cl.quiet)
+        std::fprintf(stderr, "raytracer: resuming from %s: %d of %d tiles already rendered\n",
+                     cl.checkpointPath.c_str(), grid.tileCount() - int(todo.size()), grid.tileCount());
+    queue.push(todo);
     queue.close();
-    Film film(grid);
     std::mutex filmMutex;
+    // SIGTERM/SIGINT (mpirun forwards them) save the checkpoint first.
+    const std::atomic<bool> *stop = checkpointing ? deferStopSignals() : nullptr;
+    const auto renderStart = std::chrono::steady_clock::now();
+    auto snapshot = [&]() {
+        FilmFile copy;
+        {
+            std::lock_guard<std::mutex> lock(filmMutex);
+            copy = checkpoint;
+        }
+        copy.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - renderStart).count();
+        return copy;
+    };
+    std::unique_ptr<CheckpointSaver> saver;
+    if (checkpointing) saver = std::make_unique<CheckpointSaver>(cl.checkpointPath, cl.checkpointSeconds, stop, snapshot);
     std::atomic<bool> renderDone{false};
     RenderStatistics stats;
     const bool showProgress = !cl.quiet && ::isatty(STDERR_FILENO);
@@ -294,6 +330,19 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
     std::string protocolError;
     Backoff backoff;
     while (working > 0 || !renderDone.load()) {
+        if (stop && stop->load()) {
+            // The other ranks are being stopped too: save what is here and go,
+            // without waiting for anyone.
+            saver.reset();
+            FilmFile last = snapshot();
+            saveCheckpoint(cl.checkpointPath, last);
+            output.reset();
+            std::fprintf(stderr, "raytracer: stopped by signal %d; %d of %d tiles saved in %s (run the same command "
+                         "to resume)\n", stopSignal(), last.film.finishedTiles(), grid.tileCount(),
+                         cl.checkpointPath.c_str());
+            std::fflush(stderr);
+            ::_exit(128 + stopSignal());
+        }
         int flag = 0;
         MPI_Status status;
         MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
@@ -347,9 +396,11 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
         return 2;
     }
     const FilmIdentity identity = makeFilmIdentity(scene, cl);
+    saver.reset();
     writeImageFile(output->path(), cl.format, film.image(), makeFilmDisplay(scene, *integrator), cl,
                    exrAttributes(identity));
     output->commit();
+    if (checkpointing) removeCheckpoint(cl.checkpointPath);
     if (!cl.quiet) {
         double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         std::fprintf(stderr,

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <new>
 #include <string>
+#include <thread>
 
 #include "raytracer/cli/film_render.h"
 #include "raytracer/cli/mpi_render.h"
@@ -100,7 +101,10 @@ int runRaytracer(int argc, char **argv) {
         return render(cl);
     } catch (const InputError &e) {
         // Under mpirun every rank meets the same bad input: rank 0 says it.
+        // The others wait a moment, since mpirun ends the job (rank 0 too)
+        // as soon as any rank exits with an error.
         if (mpiRankFromEnvironment() == 0) std::fprintf(stderr, "raytracer: %s\n", e.what());
+        else std::this_thread::sleep_for(std::chrono::seconds(2));
         return 1;
     } catch (const std::bad_alloc &) {
         std::fprintf(stderr, "raytracer: out of memory\n");

@@ -98,6 +98,31 @@ try:
                        f"(exit {p.returncode}, {p.stderr.strip()[:200]})")
                 os.remove(name)
 
+    # --checkpoint under MPI: stopped by SIGTERM to mpirun, resumed by MPI and,
+    # from the same file, by one process: the one-process bytes both times.
+    subprocess.run([RAYTRACER, SCENE, "128", "one128.png", "--quiet"], check=True)
+    for resume_with_mpi in (True, False):
+        command = [MPIRUN, *ROOT_FLAGS, "--oversubscribe", "-np", "2", RAYTRACER, SCENE, "128", "cp.png",
+                   "--threads", "1", "--checkpoint", "cp.exr", "--checkpoint-every", "0.05", "--quiet"]
+        job = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+        deadline = time.monotonic() + 60
+        while job.poll() is None and not os.path.exists("cp.exr") and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.3)
+        job.send_signal(signal.SIGTERM)
+        job.communicate(timeout=60)
+        saved = os.path.exists("cp.exr") and not os.path.exists("cp.png")
+        if resume_with_mpi:
+            p = mpirun(2, SCENE, 128, "cp.png", "--threads", "1", "--checkpoint", "cp.exr")
+        else:
+            p = subprocess.run([RAYTRACER, SCENE, "128", "cp.png", "--checkpoint", "cp.exr"], capture_output=True,
+                               text=True)
+        expect(saved and p.returncode == 0 and "resuming" in p.stderr and same("one128.png", "cp.png")
+               and not os.path.exists("cp.exr"),
+               f"MPI --checkpoint: SIGTERM saved it ({saved}), resumed by {'MPI' if resume_with_mpi else 'one process'}"
+               f" = one process ({p.stderr.strip()[:160]})")
+        os.remove("cp.png")
+
     # A bad command line: one line, from rank 0 only.
     p = mpirun(3, SCENE, spp, "bad.png", "--part", "1/2")
     lines = [l for l in p.stderr.splitlines() if l.startswith("raytracer:")]

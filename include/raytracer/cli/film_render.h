@@ -5,7 +5,12 @@
 // render.
 #pragma once
 
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "raytracer/cli/options.h"
 #include "raytracer/cli/output_file.h"
@@ -31,6 +36,31 @@ bool attachProgress(const CommandLine &cl, RenderOptions *options);
 // status (128 + signal when stopped by SIGINT/SIGTERM after saving).
 int renderThroughFilm(const CommandLine &cl, const Scene &scene, const Integrator &integrator,
                       TemporaryOutput &output);
+
+// The checkpoint to resume from: FILE if it is whole, else FILE.prev (with a
+// warning); false when neither exists. A checkpoint of another render is an
+// error: the user decides what to throw away.
+bool loadCheckpoint(const std::string &path, const FilmIdentity &identity, FilmFile *out);
+// Writes FILE.next, keeps FILE as FILE.prev (a hard link, so FILE never goes
+// missing) and renames FILE.next over FILE: a kill at any moment leaves a
+// whole FILE.
+void saveCheckpoint(const std::string &path, const FilmFile &file);
+void removeCheckpoint(const std::string &path);
+
+// Saves snapshot() to `path` every `seconds` from a thread of its own until
+// destroyed or `stop` is set; a failed save warns once and the render goes on.
+class CheckpointSaver {
+public:
+    CheckpointSaver(const std::string &path, double seconds, const std::atomic<bool> *stop,
+                    std::function<FilmFile()> snapshot);
+    ~CheckpointSaver();
+
+private:
+    std::mutex mutex_;
+    std::condition_variable wake_;
+    bool finished_ = false;
+    std::thread thread_;
+};
 
 // `raytracer merge`.
 int mergeParts(const CommandLine &cl);
