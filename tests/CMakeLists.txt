@@ -40,6 +40,11 @@ gtest_discover_tests(raytracer_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME Robustness.MutatedScenes
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mutate_scenes.py $<TARGET_FILE:raytracer>
                  ${CMAKE_SOURCE_DIR}/jsons/area_light.json ${CMAKE_CURRENT_SOURCE_DIR}/robustness/mesh_scene.json)
+# What a new user ran into (issue 9): OUTPUT folders and devices, never the
+# scene overwritten, every signal cleaned up, symlinks, stdin, messages.
+add_test(NAME Robustness.NewUserCases
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/new_user.py $<TARGET_FILE:raytracer> ${CMAKE_SOURCE_DIR})
+
 # The same for a path-traced scene lit only by emissive spheres: the light
 # BVH and the shape samplers meet every broken value.
 add_test(NAME Robustness.MutatedPathTracedScene

@@ -290,7 +290,8 @@ int renderThroughFilm(const CommandLine &cl, const Scene &scene, const Integrato
         part.seconds = state.seconds + secondsSince(start);
         writeFilmFile(output.path(), part);
     } else {
-        writeImageFile(output.path(), cl.format, state.film.image(), display, cl, exrAttributes(identity));
+        writeImageFile(output.path(), cl.format, state.film.image(), display, cl,
+                       exrAttributes(identity, cl, state.seconds + secondsSince(start)));
     }
     output.commit();
     if (checkpointing) removeCheckpoint(cl.checkpointPath);
@@ -367,7 +368,7 @@ int mergeParts(const CommandLine &cl) {
     }
     TemporaryOutput output(cl.outputPath);
     writeImageFile(output.path(), cl.format, film.image(), parts.front().display, cl,
-                   exrAttributes(parts.front().identity));
+                   exrAttributes(parts.front().identity, cl, seconds));
     output.commit();
     if (!cl.quiet)
         std::fprintf(stderr, "raytracer: merged %d parts of %s into %s: %dx%d, %s, %.1f s of rendering, %llu rays, %llu NaN/Inf samples dropped\n",

@@ -189,7 +189,7 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
             throw InputError("--time cannot be used under MPI: a time budget makes the image depend on the machines");
         scene = loadScene(cl.scenePath);
         integrator = makeIntegrator(scene);
-        if (rank == 0) output = std::make_unique<TemporaryOutput>(cl.outputPath);
+        if (rank == 0) output = std::make_unique<TemporaryOutput>(cl.outputPath, cl.outputIsDevice);
         if (rank == 0 && !cl.checkpointPath.empty()) {
             // The same checkpoint as a one-process render's: either can resume the other.
             checkpoint.kind = FilmFile::Kind::Checkpoint;
@@ -398,7 +398,10 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
     const FilmIdentity identity = makeFilmIdentity(scene, cl);
     saver.reset();
     writeImageFile(output->path(), cl.format, film.image(), makeFilmDisplay(scene, *integrator), cl,
-                   exrAttributes(identity));
+                   exrAttributes(identity, cl,
+                                 checkpoint.seconds +
+                                     std::chrono::duration<double>(std::chrono::steady_clock::now() - renderStart)
+                                         .count()));
     output->commit();
     if (checkpointing) removeCheckpoint(cl.checkpointPath);
     if (!cl.quiet) {

@@ -35,13 +35,16 @@ const char *usageText() {
            "                 on Ctrl-C/SIGTERM; run the same command again to resume from it\n"
            "  --checkpoint-every SECONDS  (default 60)\n"
            "  --exr-float    write .exr output as 32-bit float instead of half\n"
+           "  --exr-time     also record the render time in the .exr header (renderTime); the file\n"
+           "                 then differs from run to run (by default the header holds spp, seed,\n"
+           "                 scene and settings only, so the same render gives the same bytes)\n"
            "  --ascii        write PPM as ASCII P3 instead of binary P6\n"
            "  --quiet        no progress or summary on stderr\n"
            "  --timings      also report the milliseconds spent loading, building the BVH, rendering and writing\n"
            "  --help         this text\n"
            "  --version      the version\n"
            "\n"
-           "       raytracer merge PART.exr... -o OUTPUT [--exr-float] [--ascii] [--quiet]\n"
+           "       raytracer merge PART.exr... -o OUTPUT [--exr-float] [--exr-time] [--ascii] [--quiet]\n"
            "\n"
            "  checks that the parts are all the parts of one render and writes OUTPUT (.ppm, .png,\n"
            "  .pfm or .exr), byte for byte the image one process would have written\n";
@@ -99,6 +102,8 @@ CommandLine parseMerge(const std::vector<std::string> &arguments) {
             cl.outputPath = arguments[++i];
         } else if (a == "--exr-float") {
             cl.exrFloat = true;
+        } else if (a == "--exr-time") {
+            cl.exrTime = true;
         } else if (a == "--ascii") {
             cl.ascii = true;
         } else if (a == "--quiet" || a == "-q") {
@@ -117,6 +122,32 @@ CommandLine parseMerge(const std::vector<std::string> &arguments) {
     if (!imageFormatFromPath(cl.outputPath, &cl.format))
         throw InputError("merge: output \"" + cl.outputPath + "\": unknown image extension (use .ppm, .png, .pfm or .exr)");
     return cl;
+}
+
+// Where OUTPUT (empty: none given) goes. An existing folder, or a path
+// ending in '/', gets the scene's name in it; a bare extension (".png") is
+// the scene's name with it; a device or pipe (/dev/null, /dev/stdout) is
+// written as given. Otherwise the path as given (the caller adds .ppm when
+// it has no extension).
+std::string resolveOutput(const std::string &given, const std::string &scenePath, bool *isDevice) {
+    namespace fs = std::filesystem;
+    const std::string stem = scenePath == "-" ? std::string("stdin") : fs::path(scenePath).stem().string();
+    *isDevice = false;
+    if (given.empty()) return stem;
+    std::error_code ec;
+    fs::file_status status = fs::status(given, ec);
+    if (!ec && fs::exists(status) && !fs::is_regular_file(status) && !fs::is_directory(status)) {
+        *isDevice = true;
+        return given;
+    }
+    if (given.back() == '/' || fs::is_directory(status)) return (fs::path(given) / stem).string();
+    fs::path p(given);
+    const std::string name = p.filename().string();
+    ImageFormat format;
+    if (name.size() > 1 && name[0] == '.' && name.find('.', 1) == std::string::npos &&
+        imageFormatFromPath("x" + name, &format))
+        return (p.parent_path() / (stem + name)).string();
+    return given;
 }
 
 SamplerKind parseSampler(const std::string &text) {
@@ -163,6 +194,7 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
         else if (a.rfind("--checkpoint-every=", 0) == 0)
             cl.checkpointSeconds = parsePositiveNumber(a.substr(19), "--checkpoint-every", false);
         else if (a == "--exr-float") cl.exrFloat = true;
+        else if (a == "--exr-time") cl.exrTime = true;
         else if (a.size() > 1 && a[0] == '-') throw InputError("unknown option \"" + a + "\" (see --help)");
         else positional.push_back(a);
     }
@@ -172,17 +204,23 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
     cl.scenePath = positional[0];
     if (positional.size() >= 2) cl.samples = int(parseInteger(positional[1], "SAMPLES", 1, 1 << 20));
     else if (cl.timeBudgetSeconds > 0) cl.samples = 1 << 20;
-    std::string output = positional.size() >= 3 ? positional[2] : std::filesystem::path(cl.scenePath).stem().string();
-    if (output.empty()) throw InputError("OUTPUT must not be empty");
+    cl.outputPath = resolveOutput(positional.size() >= 3 ? positional[2] : "", cl.scenePath, &cl.outputIsDevice);
+    std::string output = cl.outputPath;
     std::filesystem::path outputPath(output);
-    if (!outputPath.has_extension()) {
+    if (cl.outputIsDevice) {
+        if (!imageFormatFromPath(output, &cl.format)) cl.format = ImageFormat::PPM;
+    } else if (!outputPath.has_extension()) {
         output += ".ppm";
     } else if (!imageFormatFromPath(output, &cl.format)) {
         throw InputError("OUTPUT \"" + output + "\": unknown image extension \"" + outputPath.extension().string() +
                          "\" (use .ppm, .png, .pfm or .exr)");
     }
-    imageFormatFromPath(output, &cl.format);
+    if (!cl.outputIsDevice) imageFormatFromPath(output, &cl.format);
     cl.outputPath = output;
+    // Never the scene itself (a scene called scene.ppm and no OUTPUT).
+    std::error_code ec;
+    if (cl.scenePath != "-" && std::filesystem::equivalent(cl.scenePath, output, ec))
+        throw InputError("OUTPUT \"" + output + "\" is the scene file itself; give another OUTPUT");
     const bool splitOrResumable = cl.parts > 0 || !cl.checkpointPath.empty();
     if (splitOrResumable && cl.timeBudgetSeconds > 0)
         throw InputError(std::string(cl.parts > 0 ? "--part" : "--checkpoint") +

@@ -38,7 +38,7 @@ int render(const CommandLine &cl) {
     Scene scene = loadScene(cl.scenePath);
     double loadSeconds = secondsSince(loadStart);
     std::unique_ptr<Integrator> integrator = makeIntegrator(scene);
-    TemporaryOutput output(cl.outputPath);
+    TemporaryOutput output(cl.outputPath, cl.outputIsDevice);
     if (cl.ascii && cl.format != ImageFormat::PPM) warn("--ascii applies only to .ppm output; ignored");
     if (cl.exrFloat && cl.format != ImageFormat::EXR) warn("--exr-float applies only to .exr output; ignored");
     if (cl.parts > 0 || !cl.checkpointPath.empty()) return renderThroughFilm(cl, scene, *integrator, output);
@@ -60,7 +60,7 @@ int render(const CommandLine &cl) {
     case ImageFormat::PNG: writePNG(output.path(), display); break;
     case ImageFormat::PPM: writePPM(output.path(), display, cl.ascii); break;
     case ImageFormat::EXR:
-        writeEXR(output.path(), radiance, cl.exrFloat, exrAttributes(makeFilmIdentity(scene, cl)));
+        writeEXR(output.path(), radiance, cl.exrFloat, exrAttributes(makeFilmIdentity(scene, cl), cl, stats.seconds));
         break;
     }
     output.commit();

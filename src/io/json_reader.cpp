@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -28,11 +29,59 @@ std::string textLocation(const std::string &text, const std::string &file, size_
     }
     return file + ":" + std::to_string(line) + ":" + std::to_string(column);
 }
+
+// Bytes a terminal would garble (a binary file given as the scene): \xNN.
+std::string printable(const std::string &text) {
+    std::string out;
+    for (unsigned char c : text) {
+        if (c >= 0x20 && c < 0x7f) {
+            out += char(c);
+        } else {
+            char buffer[8];
+            std::snprintf(buffer, sizeof(buffer), "\\x%02X", c);
+            out += buffer;
+        }
+    }
+    return out;
+}
+
+// Warns about every key that appears twice in one object of a valid JSON
+// text (nlohmann keeps the last one silently), at its line and column.
+void warnDuplicateKeys(const std::string &text, const std::string &file) {
+    std::vector<std::vector<std::string>> objects;  // keys seen, per open object
+    std::vector<bool> isObject;                     // per open bracket
+    for (size_t i = 0; i < text.size(); ++i) {
+        char c = text[i];
+        if (c == '{' || c == '[') {
+            isObject.push_back(c == '{');
+            if (c == '{') objects.emplace_back();
+        } else if (c == '}' || c == ']') {
+            if (!isObject.empty() && isObject.back()) objects.pop_back();
+            if (!isObject.empty()) isObject.pop_back();
+        } else if (c == '"') {
+            const size_t start = i;
+            for (++i; i < text.size() && text[i] != '"'; ++i)
+                if (text[i] == '\\') ++i;
+            size_t next = text.find_first_not_of(" \t\r\n", i + 1);
+            bool isKey = next != std::string::npos && text[next] == ':' && !isObject.empty() && isObject.back();
+            if (!isKey) continue;
+            std::string key = text.substr(start + 1, i - start - 1);
+            std::vector<std::string> &seen = objects.back();
+            if (std::find(seen.begin(), seen.end(), key) != seen.end())
+                warn(textLocation(text, file, start + 1) + ": duplicate key \"" + printable(key) +
+                     "\"; the last one is used");
+            else
+                seen.push_back(key);
+        }
+    }
+}
 }  // namespace
 
 json parseJson(const std::string &text, const std::string &file) {
     try {
-        return json::parse(text);
+        json document = json::parse(text);
+        warnDuplicateKeys(text, file);
+        return document;
     } catch (const json::out_of_range &e) {
         // A number too large for a double ("number overflow parsing '1e999'"):
         // nlohmann gives no position, so find the literal.
@@ -50,7 +99,7 @@ json parseJson(const std::string &text, const std::string &file) {
         size_t colon = what.find(": ");
         std::string reason = colon == std::string::npos ? what : what.substr(colon + 2);
         if (text.find_first_not_of(" \t\r\n") == std::string::npos) reason = "the file is empty";
-        throw InputError(textLocation(text, file, size_t(e.byte)) + ": JSON syntax error: " + reason);
+        throw InputError(textLocation(text, file, size_t(e.byte)) + ": JSON syntax error: " + printable(reason));
     }
 }
 
@@ -74,7 +123,11 @@ size_t editDistance(const std::string &a, const std::string &b) {
 }
 
 std::string formatNumber(double v) {
+    // The shortest of 6 or 9 digits that gives the same float back: a limit
+    // of Float(1e19) reads "1e+19", not "9.99999998e+18".
     char buffer[64];
+    std::snprintf(buffer, sizeof(buffer), "%.6g", v);
+    if (float(std::strtod(buffer, nullptr)) == float(v)) return buffer;
     std::snprintf(buffer, sizeof(buffer), "%.9g", v);
     return buffer;
 }
@@ -129,7 +182,8 @@ std::string describeJson(const json &value) {
 JsonObject::JsonObject(const json &node, std::string path, JsonDiagnostics &diagnostics)
     : node_(&node), path_(std::move(path)), diagnostics_(&diagnostics) {
     if (!node.is_object())
-        throw InputError(diagnostics.file + ": " + path_ + ": expected an object, got " + describeJson(node));
+        throw InputError(diagnostics.file + ": " + (path_.empty() ? std::string("the top level") : path_) +
+                         ": expected an object, got " + describeJson(node));
 }
 
 JsonObject::~JsonObject() = default;

@@ -92,6 +92,7 @@ MtlScan scanMtl(const std::string &text, const std::string &path) {
             continue;
         }
         current.keys.insert(key == "Kt" ? "Tf" : key);
+        current.lines[key] = n;
     }
     scan.blocks.push_back(current);
     return scan;

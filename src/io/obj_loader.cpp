@@ -59,6 +59,7 @@ MtlMaterial toMtlMaterial(const tinyobj::material_t &m, const MtlBlock &block, c
     };
     MtlMaterial out;
     out.name = m.name;
+    out.where = path + ":" + std::to_string(block.line) + ": newmtl " + quote(m.name);
     if (has("Kd")) out.diffuseColor = color("Kd", m.diffuse);
     if (has("Ks")) out.specularColor = color("Ks", m.specular);
     if (has("Ns")) out.specularExponent = Float(m.shininess);
@@ -73,6 +74,8 @@ MtlMaterial toMtlMaterial(const tinyobj::material_t &m, const MtlBlock &block, c
     if (has("map_Kd")) {
         if (m.diffuse_texname.empty()) fail(path, block.line, "map_Kd of " + quote(m.name) + " names no image file");
         out.texturePath = resolveAgainst(folder, m.diffuse_texname);
+        auto line = block.lines.find("map_Kd");
+        out.textureWhere = path + ":" + std::to_string(line == block.lines.end() ? block.line : line->second);
     }
     if (has("sigma_a")) out.sigmaA = extension("sigma_a");
     if (has("sigma_s")) out.sigmaS = extension("sigma_s");

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 
@@ -44,9 +46,14 @@ T lookupName(JsonObject &object, const std::string &key, const std::string &fall
     object.fail(key, "unknown " + key + " \"" + name + "\"" + hint + "; known: " + joinNames(names));
 }
 
+// Radii up to 1e19: the intersection tests square them, and a float past
+// ~1.8e19 squared is infinite (a sphere of radius 1e20 would vanish).
+const Limits kRadiusLimits{0, Float(1e19), true, false};
+
 class SceneLoader {
 public:
-    SceneLoader(std::string file, std::string baseDirectory) : baseDirectory_(std::move(baseDirectory)) {
+    SceneLoader(std::string file, std::string baseDirectory, std::string linkDirectory)
+        : baseDirectory_(std::move(baseDirectory)), linkDirectory_(std::move(linkDirectory)) {
         diagnostics_.file = std::move(file);
     }
 
@@ -98,12 +105,17 @@ private:
         }
         if (!isBlack(scene_.settings.ambient))
             sceneObject.warnAt("ambientlight", "ignored in pathtracing mode (it is a phong term)");
-        bool warnedEnergy = false;
-        for (const Material &m : scene_.materials) {
+        for (size_t i = 0; i < scene_.materials.size(); ++i) {
+            const Material &m = scene_.materials[i];
             bool usesLobes = !m.isRefractive && !m.hasSubsurface();
-            if (!warnedEnergy && usesLobes && m.kd + m.ks > Float(1) + Float(1e-6)) {
-                warn(diagnostics_.file + ": a material has kd + ks > 1, which creates energy in pathtracing mode");
-                warnedEnergy = true;
+            if (usesLobes && m.kd + m.ks > Float(1) + Float(1e-6)) {
+                const std::string origin = i < materialOrigins_.size() ? materialOrigins_[i] : "";
+                char sum[32];
+                std::snprintf(sum, sizeof(sum), "%g", double(m.kd + m.ks));
+                warn(diagnostics_.file + ": " + (origin.empty() ? std::string("a material") : origin) +
+                     ": kd + ks = " + sum +
+                     " > 1, which creates energy in pathtracing mode" +
+                     (origin.find(".mtl") != std::string::npos ? " (an MTL's Kd and non-zero Ks mean kd = ks = 1)" : ""));
             }
         }
     }
@@ -181,7 +193,7 @@ private:
         case Kind::Sphere: {
             Sphere sphere;
             sphere.center = s.vec3("center");
-            sphere.radius = s.number("radius", Limits::positive());
+            sphere.radius = s.number("radius", kRadiusLimits);
             sphere.material = shapeMaterial(s);
             scene_.spheres.push_back(sphere);
             break;
@@ -192,7 +204,7 @@ private:
             Vec3 axis = s.vec3("axis");
             if (!(length(axis) > 0)) s.fail("axis", "must not be the zero vector");
             c.axis = normalize(axis);
-            c.radius = s.number("radius", Limits::positive());
+            c.radius = s.number("radius", kRadiusLimits);
             c.halfHeight = s.number("height", Limits::positive());
             c.material = shapeMaterial(s);
             scene_.cylinders.push_back(c);
@@ -268,7 +280,7 @@ private:
             if (mtl < 0 || size_t(mtl) >= mesh.materials.size()) {
                 if (baseIndex < 0) {
                     if (!hasJsonMaterial) warnDefaultMaterial();
-                    baseIndex = addMaterial(base);
+                    baseIndex = addMaterial(base, hasJsonMaterial ? s.pathOf("material") : "");
                 }
                 return baseIndex;
             }
@@ -277,8 +289,9 @@ private:
             const MtlMaterial &source = mesh.materials[size_t(mtl)];
             Material merged = mergeMaterial(source, base);
             if (source.texturePath)
-                merged.texture = textureIndex(locateMeshTexture(*source.texturePath, path), s, "filename");
-            int index = addMaterial(merged);
+                merged.texture = textureIndex(locateMeshTexture(*source.texturePath, path), s, "filename",
+                                              source.textureWhere);
+            int index = addMaterial(merged, source.where + " (" + s.pathOf("filename") + ")");
             mtlToScene[mtl] = index;
             return index;
         };
@@ -310,7 +323,7 @@ private:
     // The shape's `material`, or the default one (with one warning per scene
     // outside binary mode).
     int shapeMaterial(JsonObject &s) {
-        if (s.has("material")) return addMaterial(readMaterial(s));
+        if (s.has("material")) return addMaterial(readMaterial(s), s.pathOf("material"));
         warnDefaultMaterial();
         if (defaultMaterial_ < 0) defaultMaterial_ = addMaterial(Material());
         return defaultMaterial_;
@@ -322,8 +335,11 @@ private:
         warn(diagnostics_.file + ": a shape without \"material\" uses the default material");
     }
 
-    int addMaterial(const Material &m) {
+    // `origin` says where the material was defined, for messages.
+    int addMaterial(const Material &m, const std::string &origin = "") {
         scene_.materials.push_back(m);
+        materialOrigins_.resize(scene_.materials.size());
+        materialOrigins_.back() = origin;
         return int(scene_.materials.size() - 1);
     }
 
@@ -368,10 +384,13 @@ private:
         fs::path inSceneFolder = fs::path(baseDirectory_) / p;
         std::error_code ec;
         if (fs::exists(inSceneFolder, ec)) return inSceneFolder.lexically_normal().string();
+        // A symlinked scene: beside the link too.
+        fs::path besideLink = fs::path(linkDirectory_) / p;
+        if (!linkDirectory_.empty() && fs::exists(besideLink, ec)) return besideLink.lexically_normal().string();
         if (fs::exists(p, ec)) return p.string();
-        where.fail(key, "file not found: \"" + name + "\" (looked in \"" +
-                            (baseDirectory_.empty() ? std::string(".") : baseDirectory_) +
-                            "\" and the current directory)");
+        std::string looked = "\"" + (baseDirectory_.empty() ? std::string(".") : baseDirectory_) + "\"";
+        if (!linkDirectory_.empty()) looked += ", \"" + linkDirectory_ + "\" (where the scene's symlink is)";
+        where.fail(key, "file not found: \"" + name + "\" (looked in " + looked + " and the current directory)");
     }
 
     // An MTL's map_Kd as exporters write it: Windows separators, or an
@@ -398,7 +417,9 @@ private:
     }
 
     // Each texture file is loaded once, however many materials use it.
-    int textureIndex(const std::string &path, JsonObject &where, const std::string &key) {
+    // `mtlWhere`: "FILE.mtl:LINE" of the map_Kd that named it, if one did.
+    int textureIndex(const std::string &path, JsonObject &where, const std::string &key,
+                     const std::string &mtlWhere = "") {
         std::error_code ec;
         fs::path canonical = fs::weakly_canonical(path, ec);
         std::string id = ec ? path : canonical.string();
@@ -407,7 +428,8 @@ private:
         try {
             scene_.textures.push_back(loadTexture(path));
         } catch (const InputError &e) {
-            throw InputError(std::string(e.what()) + " (" + diagnostics_.file + ": " + where.pathOf(key) + ")");
+            const std::string what = mtlWhere.empty() ? e.what() : mtlWhere + ": map_Kd: " + e.what();
+            throw InputError(what + " (" + diagnostics_.file + ": " + where.pathOf(key) + ")");
         }
         scene_.sourceFiles.push_back(path);
         int index = int(scene_.textures.size() - 1);
@@ -417,6 +439,8 @@ private:
 
     JsonDiagnostics diagnostics_;
     std::string baseDirectory_;
+    std::string linkDirectory_;  // the folder of the symlink the scene was read through, if any
+    std::vector<std::string> materialOrigins_;  // per scene_.materials entry: where it was defined
     Scene scene_;
     std::map<std::string, int> textureIds_;
     int defaultMaterial_ = -1;
@@ -425,12 +449,21 @@ private:
 
 }  // namespace
 
-Scene loadSceneFromString(const std::string &text, const std::string &file, const std::string &baseDirectory) {
+Scene loadSceneFromString(const std::string &text, const std::string &file, const std::string &baseDirectory,
+                          const std::string &linkDirectory) {
     nlohmann::json document = parseJson(text, file);
-    return SceneLoader(file, baseDirectory).load(document);
+    return SceneLoader(file, baseDirectory, linkDirectory).load(document);
 }
 
 Scene loadScene(const std::string &path) {
+    if (path == "-") {
+        // The scene on standard input; its relative paths are relative to
+        // the current directory.
+        std::ostringstream text;
+        text << std::cin.rdbuf();
+        if (std::cin.bad()) throw InputError("<stdin>: cannot read the scene from standard input");
+        return loadSceneFromString(text.str(), "<stdin>", "");
+    }
     std::error_code ec;
     if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory, not a scene file");
     std::ifstream in(path, std::ios::binary);
@@ -438,7 +471,17 @@ Scene loadScene(const std::string &path) {
     std::ostringstream text;
     text << in.rdbuf();
     if (in.bad()) throw InputError(path + ": cannot read scene file");
-    return loadSceneFromString(text.str(), path, fs::path(path).parent_path().string());
+    // Through a symlink, files are looked for beside the real file first,
+    // then beside the link.
+    std::string folder = fs::path(path).parent_path().string(), linkFolder;
+    if (fs::is_symlink(path, ec)) {
+        fs::path real = fs::canonical(path, ec);
+        if (!ec) {
+            linkFolder = folder;
+            folder = real.parent_path().string();
+        }
+    }
+    return loadSceneFromString(text.str(), path, folder, linkFolder);
 }
 
 }  // namespace rt

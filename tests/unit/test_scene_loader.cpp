@@ -88,7 +88,7 @@ TEST_F(SceneLoaderTest, WrongTypeNamesPathAndValue) {
 
 TEST_F(SceneLoaderTest, OutOfRangeValuesAreErrors) {
     EXPECT_EQ(errorOf(replaced(kMinimalScene, R"("radius": 0.5)", R"("radius": -1)")),
-              "test.json: scene.shapes[0].radius: expected a number > 0, got -1");
+              "test.json: scene.shapes[0].radius: expected a number in (0, 1e+19], got -1");
     EXPECT_NE(errorOf(replaced(kMinimalScene, R"("fov": 45)", R"("fov": 180)")).find("camera.fov"), std::string::npos);
     EXPECT_NE(errorOf(replaced(kMinimalScene, R"("width": 8)", R"("width": 0)")).find("camera.width"),
               std::string::npos);

@@ -19,7 +19,8 @@ namespace rt {
 struct CommandLine {
     std::string scenePath;
     int samples = 1;  // with --time and no SAMPLES: 2^20
-    std::string outputPath;  // with its extension filled in
+    std::string outputPath;  // with its extension filled in (see resolveOutput in options.cpp)
+    bool outputIsDevice = false;  // a device or pipe (/dev/stdout): written in place, as given
     ImageFormat format = ImageFormat::PPM;
     int threads = 0;
     uint64_t seed = 0;
@@ -37,6 +38,7 @@ struct CommandLine {
     std::string checkpointPath;       // --checkpoint FILE
     double checkpointSeconds = 60;    // --checkpoint-every SECONDS
     bool exrFloat = false;            // --exr-float: 32-bit float EXR channels instead of half
+    bool exrTime = false;             // --exr-time: the render time in the EXR header
     // `raytracer merge PART... -o OUTPUT`: the parts, merged into OUTPUT.
     bool merge = false;
     std::vector<std::string> mergeInputs;

@@ -14,26 +14,33 @@
 namespace rt {
 
 // A file beside the output (same folder, so the final rename is atomic),
-// removed by the destructor unless committed, and by SIGINT/SIGTERM (the
-// process then exits at once with 128 + signal) unless signals are deferred.
+// made only when path() is first asked for (when the output is written),
+// removed by the destructor unless committed, and by any terminating signal
+// (the process then exits at once with 128 + signal) unless signals are
+// deferred. The constructor checks that the folder exists and is writable.
+// A symlinked output is written through: the link stays, its target is
+// replaced. A device or pipe (`isDevice`) is written in place.
 class TemporaryOutput {
 public:
-    explicit TemporaryOutput(const std::string &output);
+    explicit TemporaryOutput(const std::string &output, bool isDevice = false);
     ~TemporaryOutput();
     TemporaryOutput(const TemporaryOutput &) = delete;
     TemporaryOutput &operator=(const TemporaryOutput &) = delete;
-    const std::string &path() const { return path_; }
+    const std::string &path();
     void commit();
 
 private:
-    std::string output_;
+    std::string output_;  // the file finally written (a symlink's target)
+    std::string shown_;   // as the user named it, for messages
     std::string path_;
+    bool isDevice_ = false;
     bool committed_ = false;
 };
 
-// For renders that save their work first: SIGINT/SIGTERM then only set the
-// flag returned (and the signal number, stopSignal()); the caller saves,
-// removes the temporary output (TemporaryOutput's destructor) and exits.
+// For renders that save their work first: SIGINT, SIGTERM, SIGHUP and the
+// other terminating signals then only set the flag returned (and the signal
+// number, stopSignal()); the caller saves, removes the temporary output
+// (TemporaryOutput's destructor) and exits.
 const std::atomic<bool> *deferStopSignals();
 int stopSignal();
 
@@ -44,7 +51,10 @@ void writeImageFile(const std::string &path, ImageFormat format, const RgbImage 
                     const FilmDisplay &display, const CommandLine &cl,
                     const std::map<std::string, std::string> &attributes);
 
-// The EXR header attributes of a render: spp, seed, scene name, renderer.
-std::map<std::string, std::string> exrAttributes(const FilmIdentity &identity);
+// The EXR header attributes of a render: spp, seed, scene name, settings,
+// renderer; with --exr-time also renderTime (seconds of rendering), which
+// makes the bytes differ from run to run.
+std::map<std::string, std::string> exrAttributes(const FilmIdentity &identity, const CommandLine &cl,
+                                                 double renderSeconds);
 
 }  // namespace rt

@@ -29,6 +29,8 @@ struct MtlMaterial {
     std::optional<Float> roughness;           // Pr
     std::optional<Float> metallic;            // Pm
     std::optional<std::string> texturePath;   // map_Kd, resolved against the MTL's folder
+    std::string textureWhere;                 // "FILE.mtl:LINE" of the map_Kd, for messages
+    std::string where;                        // "FILE.mtl:LINE: newmtl NAME", for messages
     std::optional<Color> sigmaA;              // extension lines
     std::optional<Color> sigmaS;
     std::optional<Float> g;

@@ -86,6 +86,7 @@ ObjScan scanObj(const std::string &text, const std::string &path);
 struct MtlBlock {
     int line = 0;
     std::set<std::string> keys;
+    std::map<std::string, int> lines;  // the line of each statement (the last, if repeated)
     // Last values of the colour and extension statements: tinyobjloader
     // reads "Kd 0.5" as (0.5, 0, 0) where the MTL spec means grey, and keeps
     // sigma_a/sigma_s/g only as unparsed text.
