@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -50,7 +51,12 @@ bool loadCheckpoint(const std::string &path, const FilmIdentity &identity, FilmF
             if (!difference.empty())
                 throw InputError(candidate + ": checkpoint of another render (" + difference +
                                  "); delete it or choose another --checkpoint file");
-            if (!firstError.empty()) warn(firstError + "; resuming from the previous checkpoint " + candidate);
+            if (!firstError.empty()) {
+                // The damaged one goes, so the next save cannot make it the
+                // "previous" one in place of this good one.
+                fs::remove(path, ec);
+                warn(firstError + "; resuming from the previous checkpoint " + candidate + " (the damaged one is removed)");
+            }
             *out = std::move(file);
             return true;
         } catch (const InputError &e) {
@@ -124,6 +130,23 @@ std::string formatDuration(double seconds) {
     return buffer;
 }
 
+// The raytracer's version and what else decides a pixel's bits: Float's
+// precision, the compiler, and whether this CPU has FMA (glibc picks FMA
+// versions of exp, log, pow and sin at run time, whose last bits differ).
+// Parts from machines that differ here do not merge.
+std::string buildFingerprint() {
+    std::string fingerprint = std::string(RAYTRACER_VERSION) + " (" + (sizeof(Float) == 8 ? "double" : "float");
+#if defined(__clang__)
+    fingerprint += ", clang " + std::string(__clang_version__);
+#elif defined(__GNUC__)
+    fingerprint += ", gcc " + std::string(__VERSION__);
+#endif
+#if defined(__x86_64__) || defined(__i386__)
+    if (__builtin_cpu_supports("fma")) fingerprint += ", fma";
+#endif
+    return fingerprint + ")";
+}
+
 }  // namespace
 
 bool attachProgress(const CommandLine &cl, RenderOptions *options) {
@@ -161,7 +184,7 @@ FilmIdentity makeFilmIdentity(const Scene &scene, const CommandLine &cl) {
                   sampler == SamplerKind::ZSobol ? "zsobol" : "stratified", cl.noiseThreshold, scene.camera.width(),
                   scene.camera.height(), RenderOptions().tileSize);
     identity.settings = settings;
-    identity.version = RAYTRACER_VERSION;
+    identity.version = buildFingerprint();
     return identity;
 }
 
@@ -357,6 +380,9 @@ int mergeParts(const CommandLine &cl) {
                          parts.front().identity.sceneName + " (" + std::to_string(parts.size()) + " of " +
                          std::to_string(n) + " given)");
 
+    // Part 1's name and display settings, whatever the order given (parts
+    // may come from identical scenes under other names).
+    std::sort(parts.begin(), parts.end(), [](const FilmFile &a, const FilmFile &b) { return a.part < b.part; });
     Film film(parts.front().film.grid());
     uint64_t rays = 0, bad = 0;
     double seconds = 0;

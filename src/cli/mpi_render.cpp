@@ -333,14 +333,19 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
         if (stop && stop->load()) {
             // The other ranks are being stopped too: save what is here and go,
             // without waiting for anyone.
+            output.reset();  // no temporary left behind, whatever happens next
             saver.reset();
             FilmFile last = snapshot();
-            saveCheckpoint(cl.checkpointPath, last);
-            output.reset();
-            std::fprintf(stderr, "raytracer: stopped by signal %d; %d of %d tiles saved in %s (run the same command "
-                         "to resume)\n", stopSignal(), last.film.finishedTiles(), grid.tileCount(),
-                         cl.checkpointPath.c_str());
+            try {
+                saveCheckpoint(cl.checkpointPath, last);
+                std::fprintf(stderr, "raytracer: stopped by signal %d; %d of %d tiles saved in %s (run the same "
+                             "command to resume)\n", stopSignal(), last.film.finishedTiles(), grid.tileCount(),
+                             cl.checkpointPath.c_str());
+            } catch (const InputError &e) {
+                std::fprintf(stderr, "raytracer: stopped by signal %d; %s\n", stopSignal(), e.what());
+            }
             std::fflush(stderr);
+            // The render thread is still running: leave without unwinding.
             ::_exit(128 + stopSignal());
         }
         int flag = 0;

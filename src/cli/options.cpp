@@ -225,6 +225,14 @@ CommandLine parseCommandLine(const std::vector<std::string> &arguments) {
     if (splitOrResumable && cl.timeBudgetSeconds > 0)
         throw InputError(std::string(cl.parts > 0 ? "--part" : "--checkpoint") +
                          " cannot be used with --time: a time budget makes the image depend on the machine's speed");
+    if (!cl.checkpointPath.empty()) {
+        // The checkpoint is removed once the output is written: never the same file.
+        namespace fs = std::filesystem;
+        const fs::path target = fs::weakly_canonical(output, ec);
+        for (const std::string &file : {cl.checkpointPath, cl.checkpointPath + ".prev", cl.checkpointPath + ".next"})
+            if (fs::weakly_canonical(file, ec) == target || (cl.scenePath != "-" && fs::equivalent(cl.scenePath, file, ec)))
+                throw InputError("--checkpoint " + cl.checkpointPath + ": must not be OUTPUT or the scene file");
+    }
     if (cl.parts > 0 && cl.format != ImageFormat::EXR)
         throw InputError("with --part, OUTPUT is a partial film and must end in .exr, got \"" + output + "\"");
     return cl;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 
 #include "raytracer/core/error.h"
@@ -153,6 +154,7 @@ void writeFilmFile(const std::string &path, const FilmFile &f) {
     }
     // The trailer: a checksum of every byte before it. EXR readers go by the
     // offset table and never look past the last chunk.
+    errno = 0;
     std::FILE *out = std::fopen(path.c_str(), "r+b");
     bool good = out != nullptr;
     if (good) {
@@ -171,7 +173,7 @@ void writeFilmFile(const std::string &path, const FilmFile &f) {
     if (!good) {
         int error = errno;
         std::remove(path.c_str());
-        fail(path, std::string("cannot write (") + std::strerror(error) + ")");
+        fail(path, std::string("cannot write (") + (error ? std::strerror(error) : "write failed") + ")");
     }
 }
 
@@ -192,15 +194,19 @@ FilmFile readFilmFile(const std::string &path) {
         if (fnv1a64(bytes.data(), bytes.size() - 16) != stored)
             fail(path, "damaged: checksum mismatch (the file was changed or only partly written)");
     }
+    if (!hasTrailer) {
+        // Never decode what cannot be ours: a film always has its trailer.
+        static const char kFilmKey[] = "raytracer:film";
+        bool namesFilm = std::search(bytes.begin(), bytes.end(), kFilmKey, kFilmKey + sizeof(kFilmKey) - 1) != bytes.end();
+        if (namesFilm) fail(path, "truncated film file (its checksum trailer is missing)");
+        fail(path, std::string("not a raytracer part or checkpoint file") + (isExrFile(path) ? "" : " (not an EXR)"));
+    }
     ExrFile exr;
     try {
         exr = readExrFile(path);
     } catch (const InputError &e) {
-        if (!isExrFile(path)) fail(path, "not a raytracer part or checkpoint file (not an EXR)");
         fail(path, "truncated or damaged film file (" + std::string(e.what()).substr(path.size() + 2) + ")");
     }
-    if (!hasTrailer && exr.strings.count("raytracer:film"))
-        fail(path, "truncated film file (its checksum trailer is missing)");
     auto text = [&](const char *name) -> const std::string & {
         auto it = exr.strings.find(name);
         if (it == exr.strings.end()) fail(path, "not a raytracer part or checkpoint file (no " + std::string(name) + ")");
@@ -231,6 +237,13 @@ FilmFile readFilmFile(const std::string &path) {
         std::sscanf(lines[9].c_str(), "%" SCNu64 " %" SCNu64 " %39s", &f.rays, &f.badSamples, secondsText) != 3)
         fail(path, "corrupted header");
     f.seconds = std::strtod(secondsText, nullptr);
+    // The grid must be the one the settings name: anything else is a forged
+    // or damaged header, and would misplace tiles.
+    char expectedSize[64];
+    std::snprintf(expectedSize, sizeof(expectedSize), "size=%dx%d", exr.width, exr.height);
+    if (f.identity.settings.find(" tile=" + std::to_string(tileSize)) == std::string::npos ||
+        f.identity.settings.find(std::string(" ") + expectedSize + " ") == std::string::npos || tileSize > 4096)
+        fail(path, "corrupted header (tile size or image size does not match its settings)");
 
     const ExrFile::Channel *channels[4] = {exr.find("R"), exr.find("G"), exr.find("B"), exr.find("samples")};
     for (const ExrFile::Channel *c : channels)
@@ -248,7 +261,8 @@ FilmFile readFilmFile(const std::string &path) {
     if (!parseTiles(tiles, f.film.grid().tileCount(), &f.film.finished()))
         fail(path, "corrupted: bad tile list \"" + tiles.substr(0, 40) + "\"");
     if (hex64(checksum(f, header)) != sum) fail(path, "corrupted: checksum mismatch (the file was damaged)");
-    if (f.kind == FilmFile::Kind::Part && (f.parts < 1 || f.part < 1 || f.part > f.parts))
+    if (f.kind == FilmFile::Kind::Part &&
+        (f.parts < 1 || f.part < 1 || f.part > f.parts || f.parts > f.film.grid().tileCount()))
         fail(path, "corrupted header (part " + lines[7] + ")");
     return f;
 }

@@ -100,24 +100,25 @@ try:
 
     # --checkpoint under MPI: stopped by SIGTERM to mpirun, resumed by MPI and,
     # from the same file, by one process: the one-process bytes both times.
-    subprocess.run([RAYTRACER, SCENE, "128", "one128.png", "--quiet"], check=True)
+    # mpirun passes SIGTERM on odls_base_sigkill_timeout seconds after a
+    # SIGCONT, then SIGKILLs at once; the checkpoint is written on the
+    # SIGTERM alone (no periodic save within the test's time).
+    subprocess.run([RAYTRACER, SCENE, "512", "one512.png", "--quiet"], check=True)
     for resume_with_mpi in (True, False):
-        command = [MPIRUN, *ROOT_FLAGS, "--oversubscribe", "-np", "2", RAYTRACER, SCENE, "128", "cp.png",
-                   "--threads", "1", "--checkpoint", "cp.exr", "--checkpoint-every", "0.05", "--quiet"]
-        job = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
-        deadline = time.monotonic() + 60
-        while job.poll() is None and not os.path.exists("cp.exr") and time.monotonic() < deadline:
-            time.sleep(0.01)
-        time.sleep(0.3)
+        command = [MPIRUN, *ROOT_FLAGS, "--oversubscribe", "-np", "2", RAYTRACER, SCENE, "512", "cp.png",
+                   "--threads", "1", "--checkpoint", "cp.exr", "--checkpoint-every", "1000"]
+        job = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               env=dict(env, OMPI_MCA_odls_base_sigkill_timeout="3"))
+        time.sleep(0.5)
         job.send_signal(signal.SIGTERM)
-        job.communicate(timeout=60)
-        saved = os.path.exists("cp.exr") and not os.path.exists("cp.png")
+        err = job.communicate(timeout=60)[1]
+        saved = os.path.exists("cp.exr") and not os.path.exists("cp.png") and "tiles saved in cp.exr" in err
         if resume_with_mpi:
-            p = mpirun(2, SCENE, 128, "cp.png", "--threads", "1", "--checkpoint", "cp.exr")
+            p = mpirun(2, SCENE, 512, "cp.png", "--threads", "1", "--checkpoint", "cp.exr")
         else:
-            p = subprocess.run([RAYTRACER, SCENE, "128", "cp.png", "--checkpoint", "cp.exr"], capture_output=True,
+            p = subprocess.run([RAYTRACER, SCENE, "512", "cp.png", "--checkpoint", "cp.exr"], capture_output=True,
                                text=True)
-        expect(saved and p.returncode == 0 and "resuming" in p.stderr and same("one128.png", "cp.png")
+        expect(saved and p.returncode == 0 and "resuming" in p.stderr and same("one512.png", "cp.png")
                and not os.path.exists("cp.exr"),
                f"MPI --checkpoint: SIGTERM saved it ({saved}), resumed by {'MPI' if resume_with_mpi else 'one process'}"
                f" = one process ({p.stderr.strip()[:160]})")

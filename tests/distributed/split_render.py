@@ -21,6 +21,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from common import expect, same, verdict  # noqa: E402
+from forge_film import forge  # noqa: E402
 
 RAYTRACER, SCENE = sys.argv[1], sys.argv[2]
 OTHER_SCENE = os.path.join(os.path.dirname(SCENE), "cornell_specular.json")
@@ -189,6 +190,43 @@ try:
            "truncated checkpoint with a whole previous one: warns, resumes from it, same bytes")
     expect_error("a part given as a checkpoint", [SCENE, 16, "x2.png", "--checkpoint", "part1.exr"], "x2.png",
                  "part1.exr")
+    expect_error("--checkpoint naming OUTPUT", [SCENE, 16, "same.exr", "--checkpoint", "same.exr"], "same.exr",
+                 "must not be OUTPUT")
+
+    # A damaged checkpoint is removed once its previous one is used, so a
+    # later save cannot demote it to "previous".
+    expect(not os.path.exists("c.exr"), "after resuming from c.exr.prev the damaged c.exr is gone")
+
+    # Forged headers with right checksums: refused, never misplaced tiles,
+    # a hang or a huge allocation.
+    proc = subprocess.Popen([RAYTRACER, SCENE, "128", "y.png", "--checkpoint", "f.exr", "--quiet",
+                             "--checkpoint-every", "0.05"])
+    stop_when_saved(proc, "f.exr", 8)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait()
+    forge("f.exr", "same-forged.exr")
+    p = run(SCENE, 128, "y.png", "--checkpoint", "same-forged.exr", check=False)
+    expect(p.returncode == 0 and same("whole.png", "y.png"), "a re-forged but unchanged checkpoint still resumes "
+                                                             "(the forging tool is right)")
+    for what, lines, needle in (("tile size 32", {8: "32"}, "tile size"),
+                                ("tile size 2147483577", {8: "2147483577"}, "tile size"),
+                                ("part 1/2147483647", {1: "part", 7: "1/2147483647"}, "part")):
+        forge("f.exr", "forged.exr", lines=lines, tiles="0" if "part" in what else None)
+        expect_error(f"forged checkpoint ({what})", [SCENE, 128, "z.png", "--checkpoint", "forged.exr"], "z.png",
+                     "forged.exr")
+        expect_error(f"forged file given to merge ({what})", ["merge", "forged.exr", "-o", "z.png"], "z.png",
+                     "forged.exr")
+
+    # The merged image does not depend on the order of the parts, even when
+    # a part comes from an identical copy of the scene under another name.
+    shutil.copy(SCENE, "renamed.json")
+    run("renamed.json", spp, "renamed2.exr", "--part", "2/16", "--quiet")
+    order = [p for p in all_parts if p != "part2.exr"]
+    run("merge", "renamed2.exr", *order, "-o", "first.exr", "--quiet")
+    run("merge", *order, "renamed2.exr", "-o", "last.exr", "--quiet")
+    expect(same("first.exr", "last.exr") and same("first.exr", "merged.exr"),
+           "merge output independent of the order of the parts (EXR header from part 1)")
+
     stray = [f for f in os.listdir(".") if ".tmp-" in f]
     expect(not stray, f"no temporary files left: {stray}")
 finally:
