@@ -10,6 +10,9 @@ option(RAYTRACER_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RAYTRACER_BUILD_BENCH "Build the benchmarks under tests/bench" ON)
 option(RAYTRACER_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
 option(RAYTRACER_DOUBLE "Use double instead of float for Float" OFF)
+# Sanitizer build for `make test-asan` / `make test-tsan`: "address,undefined"
+# or "thread" (they cannot be combined); empty for none.
+set(RAYTRACER_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread; empty for none")
 
 include(third_party/dependencies.cmake)
 
@@ -19,7 +22,8 @@ include(third_party/dependencies.cmake)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 include(CheckIPOSupported)
 check_ipo_supported(RESULT RT_IPO_SUPPORTED OUTPUT RT_IPO_MESSAGE LANGUAGES CXX)
-if(RT_IPO_SUPPORTED AND NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION_RELEASE)
+# Not under sanitizers: LTO would only slow their builds and blur their reports.
+if(RT_IPO_SUPPORTED AND NOT RAYTRACER_SANITIZE AND NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION_RELEASE)
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION_RELEASE ON)
 endif()
 
@@ -33,10 +37,18 @@ endif()
 if(RAYTRACER_DOUBLE)
   target_compile_definitions(rt_options INTERFACE RAYTRACER_DOUBLE)
 endif()
+if(RAYTRACER_SANITIZE)
+  # Every report is fatal (-fno-sanitize-recover), with whole stacks.
+  set(RT_SANITIZE_FLAGS -fsanitize=${RAYTRACER_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  target_compile_options(rt_options INTERFACE ${RT_SANITIZE_FLAGS})
+  target_link_options(rt_options INTERFACE ${RT_SANITIZE_FLAGS})
+  message(STATUS "Sanitizers: ${RAYTRACER_SANITIZE}")
+endif()
 
 # --- the renderer library: one list per pipeline stage ---------------------
 set(RT_CORE_SOURCES
   src/core/error.cpp
+  src/core/input_file.cpp
 )
 set(RT_GEOMETRY_SOURCES
   src/geometry/sphere.cpp

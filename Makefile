@@ -34,6 +34,44 @@ render: build
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
+# The whole suite under sanitizers, each in its own folder (never build/):
+# ASan+UBSan in build-asan, TSan in build-tsan. Any report fails its test:
+# the build does not recover (-fno-sanitize-recover=all) and the runtime
+# options below abort. The shim Distributed.MpiRender preloads (into mpirun,
+# whose LD_PRELOAD the ranks inherit) is loaded before libasan, hence
+# verify_asan_link_order=0. tests/sanitizers/ holds the suppressions, for
+# Open MPI's own libraries only. ASAN_CTEST_ARGS / TSAN_CTEST_ARGS pass more
+# ctest arguments, e.g. ASAN_CTEST_ARGS='-R Sphere'.
+SANITIZER_CMAKE_ARGS = -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRAYTRACER_BUILD_BENCH=OFF
+SANITIZER_DIR := $(CURDIR)/tests/sanitizers
+ASAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1:verify_asan_link_order=0 \
+	LSAN_OPTIONS=suppressions=$(SANITIZER_DIR)/lsan.supp:print_suppressions=0 \
+	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+TSAN_ENV = TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(SANITIZER_DIR)/tsan.supp
+ASAN_CTEST_ARGS ?=
+TSAN_CTEST_ARGS ?=
+# CI runs the ASan suite without these, the slowest under ASan (see .ci/run);
+# `make test-asan` runs them all.
+ASAN_CI_EXCLUDE ?=
+
+.PHONY: test-asan test-asan-ci test-tsan
+build-asan/CMakeCache.txt:
+	cmake -S . -B build-asan $(GENERATOR) $(SANITIZER_CMAKE_ARGS) -DRAYTRACER_SANITIZE=address,undefined $(CMAKE_ARGS)
+
+build-tsan/CMakeCache.txt:
+	cmake -S . -B build-tsan $(GENERATOR) $(SANITIZER_CMAKE_ARGS) -DRAYTRACER_SANITIZE=thread $(CMAKE_ARGS)
+
+test-asan: deps build-asan/CMakeCache.txt
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && $(ASAN_ENV) ctest --output-on-failure -j $(JOBS) $(ASAN_CTEST_ARGS)
+
+test-asan-ci:
+	$(MAKE) test-asan ASAN_CTEST_ARGS="$(if $(ASAN_CI_EXCLUDE),-E '$(ASAN_CI_EXCLUDE)') $(ASAN_CTEST_ARGS)"
+
+test-tsan: deps build-tsan/CMakeCache.txt
+	cmake --build build-tsan -j $(JOBS)
+	cd build-tsan && $(TSAN_ENV) ctest --output-on-failure -j $(JOBS) $(TSAN_CTEST_ARGS)
+
 testsuite: build
 	@bash TestSuite/run.sh $(BUILD_DIR)
 
@@ -63,3 +101,16 @@ SCALE_SPP ?= 1024
 .PHONY: bench-scale
 bench-scale: build
 	@python3 tests/bench/bench_scale.py --build $(BUILD_DIR) --spp $(SCALE_SPP)
+
+# libFuzzer harnesses with ASan+UBSan (clang-14; tests/fuzz/README.md), each
+# run for FUZZ_SECONDS. `make test` replays their corpora in every build.
+FUZZ_SECONDS ?= 60
+FUZZ_CXX ?= clang++-14
+.PHONY: fuzz
+fuzz: deps
+	@command -v $(FUZZ_CXX) >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get install -y clang-14 libclang-rt-14-dev; } || \
+	  { echo "fuzz: needs clang-14 (sudo apt-get install -y clang-14 libclang-rt-14-dev)" >&2; exit 1; }
+	CXX=$(FUZZ_CXX) cmake -S . -B build-fuzz $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DRAYTRACER_SANITIZE=address,undefined -DRAYTRACER_FUZZ=ON -DRAYTRACER_BUILD_BENCH=OFF -DRAYTRACER_MPI=OFF
+	cmake --build build-fuzz -j $(JOBS) --target fuzz_scene fuzz_obj fuzz_mtl fuzz_image fuzz_film
+	@bash tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS)

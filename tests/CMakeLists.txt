@@ -72,6 +72,8 @@ add_test(NAME IndependentReference.TestSuite
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_testsuite.sh
                  $<TARGET_FILE:raytracer> $<TARGET_FILE:imgdiff>)
 
+add_subdirectory(fuzz)
+
 if(RAYTRACER_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -1,6 +1,7 @@
 #include "raytracer/image/exr.h"
 
 #include <algorithm>
+#include <map>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -230,7 +231,79 @@ ExrFile readHeader(Imf::IStream &exrStream, const std::string &path) {
     return describe(path, header);
 }
 
+// Walks the first header's attributes (name, type, size, value) the way
+// OpenEXR 3.1's Header::readFrom reads them, before it does: an attribute
+// claiming more bytes than the file holds would make OpenEXR allocate and
+// clear that much (a flipped size byte: ~2 GB and seconds) before noticing
+// the end of the file. OpenEXR reads a known type's value by its own
+// layout, whatever the declared size says (a channel list up to its empty
+// name, a preview by its width and height, fixed types by their size), so
+// the walk does too, or it would lose step with OpenEXR on a damaged file.
+void checkAttributeSizes(std::ifstream &stream, const std::string &path) {
+    stream.seekg(0, std::ios::end);
+    const int64_t fileSize = int64_t(stream.tellg());
+    int64_t at = 8;  // past the magic number and the version field
+    stream.seekg(at);
+    auto readName = [&]() {
+        // Xdr::read(is, 255, name): up to 256 bytes, ended by a zero.
+        std::string name;
+        for (char c; stream.get(c);) {
+            ++at;
+            if (c == 0) return name;
+            name += c;
+            if (name.size() > 255) fail(path, "corrupted header (a name is not terminated)");
+        }
+        fail(path, "truncated header");
+    };
+    auto readInt = [&]() {
+        unsigned char bytes[4];
+        if (!stream.read(reinterpret_cast<char *>(bytes), 4)) fail(path, "truncated header");
+        at += 4;
+        return int64_t(int32_t(uint32_t(bytes[0]) | uint32_t(bytes[1]) << 8 | uint32_t(bytes[2]) << 16 |
+                               uint32_t(bytes[3]) << 24));
+    };
+    auto skip = [&](int64_t bytes, const std::string &name) {
+        if (bytes < 0 || bytes > fileSize - at)
+            fail(path, "corrupted header (attribute \"" + name + "\" claims " + std::to_string(bytes) +
+                           " bytes; the file has " + std::to_string(std::max<int64_t>(fileSize - at, 0)) + " left)");
+        at += bytes;
+        stream.seekg(at);
+    };
+    static const std::map<std::string, int> kFixedSizes = {
+        {"box2i", 16},     {"box2f", 16}, {"chromaticities", 32}, {"compression", 1}, {"double", 8},
+        {"envmap", 1},     {"float", 4},  {"int", 4},             {"keycode", 28},    {"lineOrder", 1},
+        {"m33f", 36},      {"m33d", 72},  {"m44f", 64},           {"m44d", 128},      {"rational", 8},
+        {"tiledesc", 9},   {"timecode", 8}, {"v2i", 8},           {"v2f", 8},         {"v2d", 16},
+        {"v3i", 12},       {"v3f", 12},   {"v3d", 24},            {"deepImageState", 1}};
+    for (int count = 0;; ++count) {
+        const std::string name = readName();
+        if (name.empty()) return;  // the end of the header
+        if (count > 4096) fail(path, "corrupted header (more than 4096 attributes)");
+        const std::string type = readName();
+        const int64_t size = readInt();
+        if (size < 0) skip(size, name);
+        auto fixed = kFixedSizes.find(type);
+        if (fixed != kFixedSizes.end()) {
+            skip(fixed->second, name);
+        } else if (type == "chlist") {
+            // Channel entries until an empty name: name, then 16 bytes.
+            for (int channels = 0; !readName().empty(); ++channels) {
+                if (channels > 4096) fail(path, "corrupted header (more than 4096 channels)");
+                skip(16, name);
+            }
+        } else if (type == "preview") {
+            const int64_t width = readInt(), height = readInt();
+            if (width < 0 || height < 0 || width * height > fileSize) skip(fileSize + 1, name);
+            skip(width * height * 4, name);
+        } else {
+            skip(size, name);  // string, stringvector, floatvector, unknown types: as declared
+        }
+    }
+}
+
 ExrFile readFromStream(std::ifstream &stream, const std::string &path) {
+    checkAttributeSizes(stream, path);
+    stream.clear();
     Imf::StdIFStream exrStream(stream, path.c_str());
     exrStream.seekg(4);
     ExrFile file = readHeader(exrStream, path);

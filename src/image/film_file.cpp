@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include "raytracer/core/error.h"
+#include "raytracer/core/input_file.h"
 #include "raytracer/image/exr.h"
 
 namespace rt {
@@ -180,6 +181,7 @@ void writeFilmFile(const std::string &path, const FilmFile &f) {
 FilmFile readFilmFile(const std::string &path) {
     // The whole file against its trailer first: a torn or damaged file is
     // named as such, whatever part of it was hit.
+    checkInputFile(path);
     std::FILE *in = std::fopen(path.c_str(), "rb");
     if (!in) fail(path, std::string("cannot open (") + std::strerror(errno) + ")");
     std::vector<unsigned char> bytes;

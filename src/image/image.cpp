@@ -15,6 +15,7 @@
 #include <stb/stb_image_write.h>
 
 #include "raytracer/core/error.h"
+#include "raytracer/core/input_file.h"
 #include "raytracer/image/exr.h"
 
 namespace rt {
@@ -398,6 +399,7 @@ void writePFM(const std::string &path, const RgbImage &image) {
 }
 
 RgbImage readImage(const std::string &path) {
+    checkInputFile(path);
     // Checked before reading the file into memory: OpenEXR reads it itself.
     if (isExrFile(path)) return readExrRgb(path);
     std::string data = readWholeFile(path);

@@ -139,8 +139,9 @@ Vec3 vec3At(const std::vector<tinyobj::real_t> &v, size_t i) {
 // ---------------------------------------------------------------------------
 // OBJ loading
 
-ObjMesh loadObj(const std::string &path) {
-    std::string text = readTextFile(path, "", "mesh");
+ObjMesh loadObj(const std::string &path) { return loadObjFromText(readTextFile(path, "", "mesh"), path); }
+
+ObjMesh loadObjFromText(const std::string &text, const std::string &path) {
     ObjScan scan = scanObj(text, path);
 
     std::vector<tinyobj::material_t> libraryMaterials;

@@ -1,6 +1,7 @@
 // Text shared by the OBJ and MTL checks (see obj_validation.h): files read
 // whole, lines split as tinyobjloader splits them, blank-separated tokens and
 // numbers in the grammar tinyobjloader reads.
+#include "raytracer/core/input_file.h"
 #include "raytracer/io/obj_validation.h"
 
 #include <tiny_obj_loader.h>
@@ -33,6 +34,11 @@ std::string readTextFile(const std::string &path, const std::string &context, co
     std::string subject = context.empty() ? "cannot open " + what : "cannot open " + what + " " + quote(path);
     if (!fs::exists(status)) throw InputError(prefix + subject + ": no such file");
     if (fs::is_directory(status)) throw InputError(prefix + subject + ": it is a directory");
+    try {
+        checkInputFile(path);
+    } catch (const InputError &e) {
+        throw InputError(prefix + subject + ": " + std::string(e.what()).substr(path.size() + 2));
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(prefix + subject + ": " + std::strerror(errno));
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "raytracer/core/error.h"
+#include "raytracer/core/input_file.h"
 #include "raytracer/io/json_reader.h"
 #include "raytracer/io/obj_loader.h"
 
@@ -466,6 +467,7 @@ Scene loadScene(const std::string &path) {
     }
     std::error_code ec;
     if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory, not a scene file");
+    if (fs::exists(path, ec)) checkInputFile(path);
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path + ": cannot open scene file (" + std::string(std::strerror(errno)) + ")");
     std::ostringstream text;

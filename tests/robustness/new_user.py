@@ -138,6 +138,13 @@ try:
     p = run("links/other.json", 1, "linked2.ppm", "--quiet")
     expect(p.returncode == 0, f"... and beside the link ({lines(p.stderr)})")
 
+    # A device named as a texture is refused, never read forever.
+    open("device.json", "w").write(SPHERE_SCENE.replace("RADIUS", "1").replace(
+        '"material": {"diffusecolor": [1, 1, 1]}', '"material": {"texture": "/dev/zero"}'))
+    p = run("device.json", 1, "device.ppm")
+    expect(p.returncode != 0 and "/dev/zero" in p.stderr and "not a regular file" in p.stderr
+           and len(lines(p.stderr)) == 1, f"/dev/zero as a texture: {lines(p.stderr)}")
+
     # Smaller ones.
     open("array.json", "w").write("[1, 2]")
     p = run("array.json", 1, "a.ppm")

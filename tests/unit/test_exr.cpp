@@ -364,6 +364,26 @@ TEST_F(ExrTest, AbsurdOrShiftedDataWindowIsRejectedBeforeAllocating) {
     EXPECT_EQ(readError(file), file + ": data window starts at (10, 0), expected (0, 0)");
 }
 
+// Found by fuzz_image (tests/fuzz/corpus/image/regression-exr-attribute-
+// claims-2gb): an attribute whose size says 2 GB made OpenEXR allocate and
+// clear that much before noticing the end of the file (seconds, 2 GB).
+TEST_F(ExrTest, AttributeLargerThanTheFileIsRejectedBeforeOpenExrReadsIt) {
+    rt::writeEXR(path("ok.exr"), smoothImage(), false, {{"note", "hello"}});
+    std::string bytes = readBytes(path("ok.exr"));
+    const std::string key("note\0string\0", 12);
+    size_t at = bytes.find(key);
+    ASSERT_NE(at, std::string::npos);
+    ASSERT_EQ(readInt32(bytes, at + key.size()), 5);
+    writeInt32(bytes, at + key.size(), 0x7fffffff);
+    std::string file = write("claims.exr", bytes);
+    EXPECT_EQ(readError(file).rfind(file + ": corrupted header (attribute \"note\" claims 2147483647 bytes", 0), 0u)
+        << readError(file);
+    writeInt32(bytes, at + key.size(), -3);
+    file = write("negative-size.exr", bytes);
+    EXPECT_EQ(readError(file).rfind(file + ": corrupted header (attribute \"note\" claims -3 bytes", 0), 0u)
+        << readError(file);
+}
+
 TEST_F(ExrTest, NotExrMissingAndUnwritableFilesThrowInputError) {
     std::string ppm = write("image.exr", "P3\n1 1\n255\n0 0 0\n");
     EXPECT_EQ(readError(ppm), ppm + ": not an OpenEXR file");

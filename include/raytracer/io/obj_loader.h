@@ -63,6 +63,9 @@ struct ObjMesh {
 // Throws InputError "FILE:LINE: reason" for a missing/unreadable OBJ or MTL,
 // or a malformed line.
 ObjMesh loadObj(const std::string &path);
+// The same for OBJ text already in memory; `path` names it and places its
+// MTL files.
+ObjMesh loadObjFromText(const std::string &text, const std::string &path);
 
 // scale, then rotate (right-hand rule about `rotateAxis`, degrees), then
 // translate. Normals are transformed by the inverse transpose.
