@@ -40,8 +40,8 @@ test: build
 # options below abort. The shim Distributed.MpiRender preloads (into mpirun,
 # whose LD_PRELOAD the ranks inherit) is loaded before libasan, hence
 # verify_asan_link_order=0. tests/sanitizers/ holds the suppressions, for
-# Open MPI's own libraries only. ASAN_CTEST_ARGS / TSAN_CTEST_ARGS pass more
-# ctest arguments, e.g. ASAN_CTEST_ARGS='-R Sphere'.
+# other libraries only (Open MPI, OpenEXR's thread pool). ASAN_CTEST_ARGS /
+# TSAN_CTEST_ARGS pass more ctest arguments, e.g. ASAN_CTEST_ARGS='-R Sphere'.
 SANITIZER_CMAKE_ARGS = -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRAYTRACER_BUILD_BENCH=OFF
 SANITIZER_DIR := $(CURDIR)/tests/sanitizers
 ASAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1:verify_asan_link_order=0 \
@@ -50,26 +50,35 @@ ASAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1:verify_a
 TSAN_ENV = TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(SANITIZER_DIR)/tsan.supp
 ASAN_CTEST_ARGS ?=
 TSAN_CTEST_ARGS ?=
-# CI runs the ASan suite without these, the slowest under ASan (see .ci/run);
+# `make test-asan-ci` (not yet in .ci/run: the ASan build alone takes ~10
+# minutes on 2 cores) leaves out the slowest tests under
+# ASan, ~25 of its ~27 minutes on 2 cores: the second mutated-scene run (the
+# first, Robustness.MutatedScenes, stays), the farm/checkpoint and MPI
+# renders, the twelve 256-spp Mitsuba comparisons and the chi-square tests
+# (numerical loops over the same code the kept renders run).
 # `make test-asan` runs them all.
-ASAN_CI_EXCLUDE ?=
+ASAN_CI_EXCLUDE ?= Robustness.MutatedPathTracedScene|^Distributed\.|MitsubaReference\.ConvergesAt256Samples|BsdfSampling\.ChiSquareAgainstPdf|^Chi2Framework\.|RoughDielectric\.Chi2CatchesWrongJacobians
 
-.PHONY: test-asan test-asan-ci test-tsan
+.PHONY: asan-build tsan-build test-asan test-asan-ci test-tsan
 build-asan/CMakeCache.txt:
 	cmake -S . -B build-asan $(GENERATOR) $(SANITIZER_CMAKE_ARGS) -DRAYTRACER_SANITIZE=address,undefined $(CMAKE_ARGS)
 
 build-tsan/CMakeCache.txt:
 	cmake -S . -B build-tsan $(GENERATOR) $(SANITIZER_CMAKE_ARGS) -DRAYTRACER_SANITIZE=thread $(CMAKE_ARGS)
 
-test-asan: deps build-asan/CMakeCache.txt
+asan-build: deps build-asan/CMakeCache.txt
 	cmake --build build-asan -j $(JOBS)
+
+tsan-build: deps build-tsan/CMakeCache.txt
+	cmake --build build-tsan -j $(JOBS)
+
+test-asan: asan-build
 	cd build-asan && $(ASAN_ENV) ctest --output-on-failure -j $(JOBS) $(ASAN_CTEST_ARGS)
 
-test-asan-ci:
-	$(MAKE) test-asan ASAN_CTEST_ARGS="$(if $(ASAN_CI_EXCLUDE),-E '$(ASAN_CI_EXCLUDE)') $(ASAN_CTEST_ARGS)"
+test-asan-ci: asan-build
+	cd build-asan && $(ASAN_ENV) ctest --output-on-failure -j $(JOBS) -E '$(ASAN_CI_EXCLUDE)' $(ASAN_CTEST_ARGS)
 
-test-tsan: deps build-tsan/CMakeCache.txt
-	cmake --build build-tsan -j $(JOBS)
+test-tsan: tsan-build
 	cd build-tsan && $(TSAN_ENV) ctest --output-on-failure -j $(JOBS) $(TSAN_CTEST_ARGS)
 
 testsuite: build

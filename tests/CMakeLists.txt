@@ -61,6 +61,11 @@ add_test(NAME Distributed.SplitRender
 # rank ends the job without output. Loopback only; skipped without MPI.
 add_library(loopback_only MODULE distributed/loopback_only.cpp)
 target_link_libraries(loopback_only PRIVATE ${CMAKE_DL_LIBS})
+# Never sanitized (it is preloaded into mpirun too, which is not), so it does
+# not link rt_options; in sanitizer builds it keeps Open MPI's plugins loaded.
+if(RAYTRACER_SANITIZE)
+  target_compile_definitions(loopback_only PRIVATE RT_KEEP_PLUGINS_LOADED)
+endif()
 add_test(NAME Distributed.MpiRender
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/distributed/mpi_render.py $<TARGET_FILE:raytracer>
                  ${CMAKE_CURRENT_SOURCE_DIR}/references/pathtracing/cornell_diffuse.json
@@ -73,6 +78,14 @@ add_test(NAME IndependentReference.TestSuite
                  $<TARGET_FILE:raytracer> $<TARGET_FILE:imgdiff>)
 
 add_subdirectory(fuzz)
+
+# Sanitized binaries run 3-10x slower: the scripts that run thousands of
+# renders would pass ctest's default 1500 s.
+if(RAYTRACER_SANITIZE)
+  set_tests_properties(Robustness.MutatedScenes Robustness.NewUserCases Robustness.MutatedPathTracedScene
+                       Distributed.SplitRender Distributed.MpiRender IndependentReference.TestSuite
+                       PROPERTIES TIMEOUT 7200)
+endif()
 
 if(RAYTRACER_BUILD_BENCH)
   add_subdirectory(bench)

@@ -5,7 +5,6 @@
 #include "raytracer/core/error.h"
 
 #ifdef RAYTRACER_HAVE_MPI
-#include <mpi.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -20,6 +19,11 @@
 #include "raytracer/cli/film_render.h"
 #include "raytracer/cli/output_file.h"
 #include "raytracer/io/scene_loader.h"
+
+// After the standard headers: included first, Open MPI's headers change how
+// glibc's pthread types are declared, which LTO reports as a violation of
+// the one-definition rule (std::condition_variable in CheckpointSaver).
+#include <mpi.h>
 #endif
 
 namespace rt {
@@ -183,6 +187,7 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
     std::unique_ptr<Integrator> integrator;
     std::unique_ptr<TemporaryOutput> output;
     FilmFile checkpoint;  // rank 0 with --checkpoint: what is saved and resumed
+    bool resumed = false;
     try {
         if (cl.parts > 0) throw InputError("--part is for schedulers that run one process per part, not for MPI");
         if (cl.timeBudgetSeconds > 0)
@@ -198,6 +203,7 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
             checkpoint.film = Film(TileGrid(scene.camera.width(), scene.camera.height(), RenderOptions().tileSize));
             FilmFile saved;
             if (loadCheckpoint(cl.checkpointPath, checkpoint.identity, &saved)) {
+                resumed = true;
                 if (saved.film.width() != checkpoint.film.width() || saved.film.height() != checkpoint.film.height())
                     throw InputError(cl.checkpointPath + ": checkpoint of another image size; delete it");
                 checkpoint.film = std::move(saved.film);
@@ -290,7 +296,7 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
     std::vector<int> todo;
     for (int t = 0; t < grid.tileCount(); ++t)
         if (!film.hasTile(t)) todo.push_back(t);
-    if (checkpointing && todo.size() < size_t(grid.tileCount()) && !cl.quiet)
+    if (resumed && !cl.quiet)
         std::fprintf(stderr, "raytracer: resuming from %s: %d of %d tiles already rendered\n",
                      cl.checkpointPath.c_str(), grid.tileCount() - int(todo.size()), grid.tileCount());
     queue.push(todo);

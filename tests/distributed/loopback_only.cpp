@@ -4,6 +4,11 @@
 // whatever oob_tcp_if_include says; here a wildcard IPv4 bind becomes
 // 127.0.0.1, and IPv6 sockets are refused (EAFNOSUPPORT), which ORTE takes
 // as "no IPv6". Test-only: never linked into the raytracer.
+//
+// In sanitizer builds (RT_KEEP_PLUGINS_LOADED) it also makes dlclose a no-op:
+// MPI_Finalize unloads Open MPI's plugins (mca_*.so), and LeakSanitizer,
+// which looks at exit, would then see what they still held as leaked and
+// could not name the library (<unknown module>) to suppress it.
 #include <dlfcn.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -36,5 +41,9 @@ int bind(int fd, const struct sockaddr *address, socklen_t length) {
     }
     return real(fd, address, length);
 }
+
+#ifdef RT_KEEP_PLUGINS_LOADED
+int dlclose(void *) { return 0; }
+#endif
 
 }  // extern "C"
