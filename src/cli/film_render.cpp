@@ -25,12 +25,6 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-std::string hex64(uint64_t v) {
-    char buffer[20];
-    std::snprintf(buffer, sizeof(buffer), "%016llx", static_cast<unsigned long long>(v));
-    return buffer;
-}
-
 // FILE, and FILE.prev: the checkpoint before it, kept until the new one is
 // whole, for a FILE damaged after its rename (a disk, not a kill).
 std::string previousCheckpoint(const std::string &path) { return path + ".prev"; }

@@ -26,12 +26,6 @@ constexpr const char kTrailerMagic[9] = "RTFILMCK";
 
 const char *kindName(FilmFile::Kind kind) { return kind == FilmFile::Kind::Part ? "part" : "checkpoint"; }
 
-std::string hex64(uint64_t v) {
-    char buffer[20];
-    std::snprintf(buffer, sizeof(buffer), "%016" PRIx64, v);
-    return buffer;
-}
-
 // Exact text for a number: C99 hex notation.
 std::string hexFloat(double v) {
     char buffer[40];
@@ -86,6 +80,12 @@ uint64_t fnv1a64(const void *data, size_t size, uint64_t hash) {
     const unsigned char *bytes = static_cast<const unsigned char *>(data);
     for (size_t i = 0; i < size; ++i) hash = (hash ^ bytes[i]) * 0x100000001b3ull;
     return hash;
+}
+
+std::string hex64(uint64_t v) {
+    char buffer[20];
+    std::snprintf(buffer, sizeof(buffer), "%016" PRIx64, v);
+    return buffer;
 }
 
 bool tileInPart(int tile, int part, int parts) { return parts > 0 && tile % parts == part - 1; }

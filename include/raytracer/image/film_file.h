@@ -57,6 +57,9 @@ FilmFile readFilmFile(const std::string &path);
 // part gets its share of the image's expensive regions.
 bool tileInPart(int tile, int part, int parts);
 
+// 16 lower-case hex digits: how hashes appear in headers.
+std::string hex64(uint64_t v);
+
 // FNV-1a, 64 bit, over `size` bytes, continuing from `hash`.
 uint64_t fnv1a64(const void *data, size_t size, uint64_t hash = 0xcbf29ce484222325ull);
 
