@@ -49,6 +49,7 @@ endif()
 set(RT_CORE_SOURCES
   src/core/error.cpp
   src/core/input_file.cpp
+  src/core/memory.cpp
 )
 set(RT_GEOMETRY_SOURCES
   src/geometry/sphere.cpp

@@ -45,6 +45,14 @@ add_test(NAME Robustness.MutatedScenes
 add_test(NAME Robustness.NewUserCases
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/new_user.py $<TARGET_FILE:raytracer> ${CMAKE_SOURCE_DIR})
 
+# Input that asks for more than the machine gives (issue 9): JSON nested a
+# million deep, textures and films too large for the cap or the memory limit.
+if(RAYTRACER_SANITIZE)
+  set(RT_LIMITS_FLAGS --sanitized)
+endif()
+add_test(NAME Robustness.ResourceLimits
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness/limits.py $<TARGET_FILE:raytracer> ${RT_LIMITS_FLAGS})
+
 # The same for a path-traced scene lit only by emissive spheres: the light
 # BVH and the shape samplers meet every broken value.
 add_test(NAME Robustness.MutatedPathTracedScene

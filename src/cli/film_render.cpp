@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "raytracer/core/error.h"
+#include "raytracer/core/memory.h"
 
 namespace rt {
 
@@ -201,6 +202,29 @@ RenderOptions makeRenderOptions(const CommandLine &cl) {
     options.noiseThreshold = cl.noiseThreshold;
     options.timeBudgetSeconds = cl.timeBudgetSeconds;
     return options;
+}
+
+void checkRenderMemory(const CommandLine &cl, const Scene &scene, bool holdsFilm) {
+    const uint64_t pixels = uint64_t(scene.camera.width()) * uint64_t(scene.camera.height());
+    // Bytes per pixel of what the output needs at the end: the image and
+    // its encoding (PFM and EXR keep float RGB and build the file in memory;
+    // stb's PNG encoder filters and compresses a copy of the 8-bit image).
+    uint64_t perPixel = 0;
+    const char *format = "";
+    switch (cl.format) {
+    case ImageFormat::PPM: perPixel = 3, format = ".ppm"; break;
+    case ImageFormat::PNG: perPixel = 3 + 3 + 3, format = ".png"; break;
+    case ImageFormat::PFM: perPixel = 12 + 12, format = ".pfm"; break;
+    case ImageFormat::EXR: perPixel = 12 + (cl.exrFloat ? 12 : 6), format = ".exr"; break;
+    }
+    // A film: mean RGB and a sample count per pixel, and as much again for
+    // the partial file or checkpoint written from it.
+    if (holdsFilm) perPixel += 2 * (12 + 4);
+    // A time budget keeps every pixel's accumulators from pass to pass.
+    if (cl.timeBudgetSeconds > 0) perPixel += renderAccumulatorBytesPerPixel();
+    checkMemory(cl.scenePath + ": camera: a " + std::to_string(scene.camera.width()) + "x" +
+                    std::to_string(scene.camera.height()) + " image rendered to " + format,
+                pixels * perPixel);
 }
 
 int renderThroughFilm(const CommandLine &cl, const Scene &scene, const Integrator &integrator,

@@ -194,6 +194,7 @@ int renderAsRank(const CommandLine &cl, int rank, int ranks) {
             throw InputError("--time cannot be used under MPI: a time budget makes the image depend on the machines");
         scene = loadScene(cl.scenePath);
         integrator = makeIntegrator(scene);
+        if (rank == 0) checkRenderMemory(cl, scene, true);
         if (rank == 0) output = std::make_unique<TemporaryOutput>(cl.outputPath, cl.outputIsDevice);
         if (rank == 0 && !cl.checkpointPath.empty()) {
             // The same checkpoint as a one-process render's: either can resume the other.

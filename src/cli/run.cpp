@@ -38,6 +38,7 @@ int render(const CommandLine &cl) {
     Scene scene = loadScene(cl.scenePath);
     double loadSeconds = secondsSince(loadStart);
     std::unique_ptr<Integrator> integrator = makeIntegrator(scene);
+    checkRenderMemory(cl, scene, cl.parts > 0 || !cl.checkpointPath.empty());
     TemporaryOutput output(cl.outputPath, cl.outputIsDevice);
     if (cl.ascii && cl.format != ImageFormat::PPM) warn("--ascii applies only to .ppm output; ignored");
     if (cl.exrFloat && cl.format != ImageFormat::EXR) warn("--exr-float applies only to .exr output; ignored");

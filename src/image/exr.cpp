@@ -28,6 +28,7 @@
 #include <OpenEXR/ImfVersion.h>
 
 #include "raytracer/core/error.h"
+#include "raytracer/core/memory.h"
 
 namespace rt {
 
@@ -201,6 +202,10 @@ ExrFile describe(const std::string &path, const Imf::Header &header) {
         else fail(path, std::string("channel ") + it.name() + " has an unknown pixel type");
         file.channels.push_back(std::move(out));
     }
+    // Every channel is read into 32-bit values.
+    checkMemory(path + ": a " + std::to_string(width) + "x" + std::to_string(height) + " image of " +
+                    std::to_string(file.channels.size()) + " channels",
+                uint64_t(width) * uint64_t(height) * 4 * file.channels.size());
     for (auto it = header.begin(); it != header.end(); ++it) {
         if (reservedAttributeNames().count(it.name())) continue;
         const Imf::Attribute &attribute = it.attribute();

@@ -15,6 +15,7 @@
 #include <stb/stb_image_write.h>
 
 #include "raytracer/core/error.h"
+#include "raytracer/core/memory.h"
 #include "raytracer/core/input_file.h"
 #include "raytracer/image/exr.h"
 
@@ -29,6 +30,12 @@ constexpr uint64_t kMaxPixels = uint64_t(1) << 28;
 
 [[noreturn]] void fail(const std::string &path, const std::string &reason) {
     throw InputError(path + ": " + reason);
+}
+
+// The float RGB image, and `decodeBytesPerPixel` for a decoder's own buffer.
+void checkImageMemory(const std::string &path, int width, int height, uint64_t decodeBytesPerPixel) {
+    checkMemory(path + ": a " + std::to_string(width) + "x" + std::to_string(height) + " image",
+                uint64_t(width) * uint64_t(height) * (3 * sizeof(float) + decodeBytesPerPixel));
 }
 
 std::string readWholeFile(const std::string &path) {
@@ -159,6 +166,7 @@ void readDimensions(TextScanner &scanner, const std::string &path, int *width, i
     if (uint64_t(*width) * uint64_t(*height) > kMaxPixels)
         fail(path, std::to_string(*width) + "x" + std::to_string(*height) + " is too large (more than " +
                        std::to_string(kMaxPixels) + " pixels)");
+    checkImageMemory(path, *width, *height, 0);
 }
 
 // Netpbm PPM, http://netpbm.sourceforge.net/doc/ppm.html: P3 is decimal
@@ -291,6 +299,7 @@ RgbImage readWithStb(const std::string &path, const std::string &data) {
         fail(path, "not a PPM, PFM, PNG or JPEG image (" + stbReason() + ")");
     if (width <= 0 || height <= 0 || uint64_t(width) * uint64_t(height) > kMaxPixels)
         fail(path, std::to_string(width) + "x" + std::to_string(height) + " is too large");
+    checkImageMemory(path, width, height, stbi_is_16_bit_from_memory(buffer, length) ? 6 : 3);
 
     RgbImage image(width, height);
     if (stbi_is_16_bit_from_memory(buffer, length)) {

@@ -75,9 +75,30 @@ void warnDuplicateKeys(const std::string &text, const std::string &file) {
         }
     }
 }
+// Scenes nest a few levels; far deeper text is a generated or damaged file,
+// refused before nlohmann builds (and later frees) a million nested values.
+constexpr size_t kMaxJsonDepth = 1000;
+
+void checkNesting(const std::string &text, const std::string &file) {
+    size_t depth = 0;
+    for (size_t i = 0; i < text.size(); ++i) {
+        char c = text[i];
+        if (c == '"') {
+            for (++i; i < text.size() && text[i] != '"'; ++i)
+                if (text[i] == '\\') ++i;
+        } else if (c == '{' || c == '[') {
+            if (++depth > kMaxJsonDepth)
+                throw InputError(textLocation(text, file, i + 1) + ": JSON nested more than " +
+                                 std::to_string(kMaxJsonDepth) + " levels deep");
+        } else if ((c == '}' || c == ']') && depth > 0) {
+            --depth;
+        }
+    }
+}
 }  // namespace
 
 json parseJson(const std::string &text, const std::string &file) {
+    checkNesting(text, file);
     try {
         json document = json::parse(text);
         warnDuplicateKeys(text, file);

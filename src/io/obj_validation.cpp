@@ -132,7 +132,7 @@ std::vector<std::string> libraryNames(std::string_view rest) {
 
 }  // namespace
 
-ObjScan scanObj(const std::string &text, const std::string &path) {
+ObjScan scanObj(const std::string &text, const std::string &path, const ObjLimits &limits) {
     ObjScan scan;
     std::vector<SourceLine> lines = splitLines(text, path, &scan.text);
     AttributeCounts total;
@@ -148,6 +148,12 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
         "ctech", "stech", "maplib", "usemap", "cstype", "deg", "bmat", "step", "parm", "trim", "hole",
         "scrv", "sp", "end", "con"};
     AttributeCounts sofar;
+    uint64_t triangles = 0;
+    auto checkCount = [&](size_t count, const char *what, int line) {
+        if (count > limits.attributes)
+            fail(path, line, std::string("more than ") + std::to_string(limits.attributes) + " " + what +
+                                 ", more than the mesh's indices can address");
+    };
     fs::path folder = fs::path(path).parent_path();
     std::vector<std::string_view> tokens;
     for (const SourceLine &line : lines) {
@@ -159,18 +165,22 @@ ObjScan scanObj(const std::string &text, const std::string &path) {
             // x y z, with an optional w or an r g b colour (tinyobjloader's extension).
             checkNumbers(tokens, 1, {3, 4, 6}, path, n);
             scan.vertexLine.push_back(n);
-            ++sofar.v;
+            checkCount(++sofar.v, "vertices", n);
         } else if (keyword == "vn") {
             checkNumbers(tokens, 1, {3}, path, n);
             scan.normalLine.push_back(n);
-            ++sofar.vn;
+            checkCount(++sofar.vn, "normals", n);
         } else if (keyword == "vt") {
             checkNumbers(tokens, 1, {1, 2, 3}, path, n);
             scan.uvLine.push_back(n);
-            ++sofar.vt;
+            checkCount(++sofar.vt, "texture coordinates", n);
         } else if (keyword == "f") {
             checkElement(tokens, 3, sofar, total, path, n);
             scan.faceLine.push_back(n);
+            triangles += tokens.size() - 3;  // a fan of corners - 2
+            if (triangles > limits.triangles)
+                fail(path, n, "more than " + std::to_string(limits.triangles) +
+                                  " triangles, more than the scene's triangle indices can address");
         } else if (keyword == "l" || keyword == "p") {
             checkElement(tokens, keyword == "l" ? 2 : 1, sofar, total, path, n);
             ++scan.ignoredElements;

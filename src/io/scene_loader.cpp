@@ -297,6 +297,12 @@ private:
             return index;
         };
 
+        const uint64_t triangleLimit = uint64_t(kPrimitiveIndexMask) + 1;
+        if (uint64_t(scene_.triangles.size()) + mesh.triangles.size() > triangleLimit)
+            s.fail("filename", "the scene would hold " +
+                                   std::to_string(uint64_t(scene_.triangles.size()) + mesh.triangles.size()) +
+                                   " triangles, more than the " + std::to_string(triangleLimit) +
+                                   " its triangle indices can address");
         size_t skipped = 0;
         for (const ObjMesh::Triangle &t : mesh.triangles) {
             const Vec3 &v0 = mesh.positions[t.position[0]];

@@ -44,6 +44,12 @@ Float relativeError(const PixelAccumulator &p) {
     return (difference.x + difference.y + difference.z) / (2 * (Float(1e-3) + mean.x + mean.y + mean.z));
 }
 
+}  // namespace
+
+size_t renderAccumulatorBytesPerPixel() { return sizeof(PixelAccumulator); }
+
+namespace {
+
 // Renders tiles in 4x2 pixel blocks: the camera rays of a block (and their
 // shadow rays) stay coherent enough to be traced together. Lane k of a
 // block at (x, y) is pixel (x + k % 4, y + k / 4).

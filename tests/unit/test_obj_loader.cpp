@@ -12,6 +12,7 @@
 
 #include "raytracer/core/error.h"
 #include "raytracer/io/obj_loader.h"
+#include "raytracer/io/obj_validation.h"
 #include "obj_test_fixture.h"
 #include "test_helpers.h"
 
@@ -319,3 +320,34 @@ TEST_F(ObjLoader, TruncatedAndGarbledFilesFailCleanlyOrLoadConsistently) {
     EXPECT_GT(loaded, 0u);
 }
 
+
+// Counts beyond what the indices hold stop at the line that overflows them
+// (issue 9: the real limits, 2^31 - 1 attributes and 2^30 triangles, need
+// files of tens of GB, so the same checks run here with small limits).
+TEST(ObjLimits, TooManyAttributesOrTrianglesNameTheLineThatOverflows) {
+    rt::obj_detail::ObjLimits limits;
+    limits.attributes = 3;
+    limits.triangles = 2;
+    const std::string quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\nvn 0 0 1\nvt 0 0\nf 1 2 3\n";
+    EXPECT_NO_THROW(rt::obj_detail::scanObj(quad, "ok.obj", limits));
+    auto messageOf = [&](const std::string &text) {
+        try {
+            rt::obj_detail::scanObj(text, "big.obj", limits);
+        } catch (const rt::InputError &e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_EQ(messageOf("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"),
+              "big.obj:4: more than 3 vertices, more than the mesh's indices can address");
+    EXPECT_EQ(messageOf("vn 0 0 1\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\n"),
+              "big.obj:4: more than 3 normals, more than the mesh's indices can address");
+    EXPECT_EQ(messageOf("vt 0 0\nvt 0 0\nvt 0 0\nvt 0 0\n"),
+              "big.obj:4: more than 3 texture coordinates, more than the mesh's indices can address");
+    // A quad is two triangles: the second face brings the count to 3.
+    EXPECT_EQ(messageOf("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\nf 1 2 3 1\n"),
+              "big.obj:5: more than 2 triangles, more than the scene's triangle indices can address");
+    // The defaults are the real index spaces.
+    EXPECT_EQ(rt::obj_detail::ObjLimits().attributes, uint64_t(INT32_MAX));
+    EXPECT_EQ(rt::obj_detail::ObjLimits().triangles, uint64_t(1) << 30);
+}

@@ -32,6 +32,12 @@ RenderOptions makeRenderOptions(const CommandLine &cl);
 // returns whether it was attached (the caller then clears the line).
 bool attachProgress(const CommandLine &cl, RenderOptions *options);
 
+// Refuses, naming the scene's camera, an image whose buffers for this
+// command line (film, accumulators, output encoding) would not fit in
+// memoryLimit(); `holdsFilm` for a process that keeps the whole image's
+// film (parts, checkpoints, MPI rank 0). Estimates only what must exist.
+void checkRenderMemory(const CommandLine &cl, const Scene &scene, bool holdsFilm);
+
 // A render with --part and/or --checkpoint, into `output`. Returns the exit
 // status (128 + signal when stopped by SIGINT/SIGTERM after saving).
 int renderThroughFilm(const CommandLine &cl, const Scene &scene, const Integrator &integrator,

@@ -9,6 +9,7 @@
 // public interface is raytracer/io/obj_loader.h.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <initializer_list>
 #include <map>
@@ -16,6 +17,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "raytracer/scene/scene.h"
 
 namespace rt::obj_detail {
 
@@ -80,8 +83,15 @@ struct ObjScan {
     int freeFormLine = 0;        // first curve or surface, ignored
 };
 
+// What one OBJ file may hold: tinyobjloader keeps indices as int, and the
+// scene's primitive ids keep kPrimitiveIndexBits for a triangle's index.
+struct ObjLimits {
+    uint64_t attributes = uint64_t(INT32_MAX);                 // each of v, vt, vn
+    uint64_t triangles = uint64_t(kPrimitiveIndexMask) + 1;  // after fan triangulation
+};
+
 // Checks every line of an OBJ file (`path` is for messages and mtllib paths).
-ObjScan scanObj(const std::string &text, const std::string &path);
+ObjScan scanObj(const std::string &text, const std::string &path, const ObjLimits &limits = {});
 
 struct MtlBlock {
     int line = 0;

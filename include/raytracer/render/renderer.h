@@ -20,6 +20,10 @@ namespace rt {
 // the phong reference tests pin down).
 enum class SamplerKind { Automatic, Stratified, ZSobol };
 
+// The bytes per pixel a render with a time budget keeps for the whole
+// image between passes (one render sweep keeps them per tile only).
+size_t renderAccumulatorBytesPerPixel();
+
 struct RenderOptions {
     // Samples per pixel; the most any pixel takes with adaptive sampling or
     // a time budget.
