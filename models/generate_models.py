@@ -370,6 +370,49 @@ Ns 90
 """)
 
 
+def path_tracing_variant(name, mtl_text):
+    """pt_NAME.obj (NAME.obj naming pt_NAME.mtl) and pt_NAME.mtl, for
+    jsons/pt_tabletop.json. An MTL Kd with a non-zero Ks means kd = ks = 1
+    (SCENE_FORMAT.md), which creates energy in pathtracing mode; these
+    MTLs leave Ks out (and Kd where a texture gives the colour), so the
+    mesh's JSON material supplies kd and ks, and metals say Pm 1."""
+    with open(os.path.join(MODELS, name + ".obj")) as f:
+        text = f.read()
+    old = "mtllib %s.mtl\n" % name
+    assert old in text, name
+    with open(os.path.join(MODELS, "pt_" + name + ".obj"), "w") as f:
+        f.write(text.replace(old, "mtllib pt_%s.mtl\n" % name, 1))
+    write_mtl("pt_" + name + ".mtl", mtl_text)
+
+
+def path_tracing_variants():
+    path_tracing_variant("table", """newmtl wood
+Pr 0.45
+map_Kd ../textures/wood.png
+
+newmtl metal
+Kd 0.6 0.6 0.62
+Pm 1
+Pr 0.3
+""")
+    path_tracing_variant("mug", """newmtl glaze
+Pr 0.15
+""")
+    path_tracing_variant("vase", """newmtl marble
+Pr 0.3
+map_Kd ../textures/marble.jpg
+""")
+    path_tracing_variant("star_plate", """newmtl brass
+Kd 0.8 0.6 0.25
+Pm 1
+Pr 0.25
+""")
+    path_tracing_variant("crate", """newmtl crate
+Pr 0.8
+map_Kd ../textures/crate.ppm
+""")
+
+
 def main():
     os.makedirs(MODELS, exist_ok=True)
     os.makedirs(TEXTURES, exist_ok=True)
@@ -383,6 +426,7 @@ def main():
     star_plate()
     crate_box()
     knot()
+    path_tracing_variants()
 
 
 if __name__ == "__main__":

@@ -109,7 +109,9 @@ private:
         for (size_t i = 0; i < scene_.materials.size(); ++i) {
             const Material &m = scene_.materials[i];
             bool usesLobes = !m.isRefractive && !m.hasSubsurface();
-            if (usesLobes && m.kd + m.ks > Float(1) + Float(1e-6)) {
+            // The lobes reflect at most m + (1 - m)(kd + ks): a full metal
+            // (no diffuse lobe, F90 = 1) never creates energy.
+            if (usesLobes && m.metallic < 1 && m.kd + m.ks > Float(1) + Float(1e-6)) {
                 const std::string origin = i < materialOrigins_.size() ? materialOrigins_[i] : "";
                 char sum[32];
                 std::snprintf(sum, sizeof(sum), "%g", double(m.kd + m.ks));

@@ -123,6 +123,15 @@ try:
     expect(p.returncode == 0 and "scene.shapes[0].material" in p.stderr and "kd + ks" in p.stderr,
            f"kd + ks > 1 names the material: {lines(p.stderr)}")
 
+    # ... unless metallic is 1 (a full metal has no diffuse lobe to add).
+    open("metal.json", "w").write(open("energy.json").read().replace('"ks": 0.5}', '"ks": 0.5, "metallic": 1}'))
+    p = run("metal.json", 1, "metal.ppm", "--quiet")
+    expect(p.returncode == 0 and "kd + ks" not in p.stderr, f"metallic 1 with kd + ks > 1: no warning: {lines(p.stderr)}")
+    # Our own path-traced scenes create no energy.
+    for scene in sorted(f for f in os.listdir(os.path.join(ROOT, "jsons")) if f.startswith("pt_")):
+        p = run(os.path.join(ROOT, "jsons", scene), 1, "own.ppm", "--quiet")
+        expect(p.returncode == 0 and "kd + ks" not in p.stderr, f"jsons/{scene}: no kd + ks warning: {lines(p.stderr)}")
+
     # A symlinked scene finds its files beside the real file, then beside the link.
     os.mkdir("real")
     os.mkdir("real/mesh")
