@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <initializer_list>
+#include <memory>
 #include <stdexcept>
 #include <utility>
 
@@ -278,15 +279,13 @@ std::string stbReason() {
 
 // Takes ownership of stb's RGB buffer of decodedWidth x decodedHeight.
 template <typename Sample>
-void copyStbPixels(const std::string &path, Sample *pixels, int decodedWidth, int decodedHeight, float maxValue,
-                   RgbImage *image) {
+void copyStbPixels(const std::string &path, Sample *pixels, int width, int height, int decodedWidth,
+                   int decodedHeight, float maxValue, RgbImage *image) {
     if (!pixels) fail(path, "cannot decode: " + stbReason());
-    if (decodedWidth != image->width || decodedHeight != image->height) {
-        stbi_image_free(pixels);
-        fail(path, "decoded size differs from the header");
-    }
+    std::unique_ptr<Sample, void (*)(void *)> owner(pixels, stbi_image_free);
+    if (decodedWidth != width || decodedHeight != height) fail(path, "decoded size differs from the header");
+    *image = RgbImage(width, height);
     for (size_t i = 0; i < image->pixels.size(); ++i) image->pixels[i] = float(pixels[i]) / maxValue;
-    stbi_image_free(pixels);
 }
 
 // PNG, JPEG and whatever else stb_image knows; 16-bit PNGs keep their depth.
@@ -301,13 +300,17 @@ RgbImage readWithStb(const std::string &path, const std::string &data) {
         fail(path, std::to_string(width) + "x" + std::to_string(height) + " is too large");
     checkImageMemory(path, width, height, stbi_is_16_bit_from_memory(buffer, length) ? 6 : 3);
 
-    RgbImage image(width, height);
+    // Decoded before the float image is allocated: a header that promises
+    // 10^8 pixels over a few bytes of data fails in stb at once, without
+    // first filling a gigabyte with zeros (the fuzzer's 5 s timeout).
+    const int headerWidth = width, headerHeight = height;
+    RgbImage image;
     if (stbi_is_16_bit_from_memory(buffer, length)) {
         stbi_us *pixels = stbi_load_16_from_memory(buffer, length, &width, &height, &channels, 3);
-        copyStbPixels(path, pixels, width, height, 65535.0f, &image);
+        copyStbPixels(path, pixels, headerWidth, headerHeight, width, height, 65535.0f, &image);
     } else {
         stbi_uc *pixels = stbi_load_from_memory(buffer, length, &width, &height, &channels, 3);
-        copyStbPixels(path, pixels, width, height, 255.0f, &image);
+        copyStbPixels(path, pixels, headerWidth, headerHeight, width, height, 255.0f, &image);
     }
     return image;
 }
