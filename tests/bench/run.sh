@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# `make bench`: whole-render timings against the original implementation's
-# figures, then the ray-throughput benchmark. Wall time is the median of
-# nine runs (start-up and file writing included, each run to a new file),
-# measured with bash's `time`.
+# `make bench`: whole-render timings against the original program, timed in
+# the same run when ../shared/baseline/ is present, then the ray-throughput
+# benchmark. Our wall time is the median of nine runs (start-up and file
+# writing included, each run to a new file), measured with bash's `time`.
 #   make bench                 everything
 #   make bench MESH=path.obj   only the ray benchmark on that mesh
 set -u
@@ -36,33 +36,59 @@ median_wall() {  # scene spp
 }
 
 shared="$root/../shared/scenes/coursework"
-if [ -d "$shared" ]; then scenes="$shared"; else
-    echo "bench: ../shared/ not present; using our own jsons/ versions of the coursework scenes"
-    scenes=""
-fi
+baseline_binary="$root/../shared/baseline/seed-raytracer"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 
-echo "== whole renders, 1200x800, $(nproc) hardware threads =="
-printf '%-26s %8s %10s %10s %8s\n' scene spp seconds baseline speedup
-run_case() {  # name scene spp baseline-cpu-seconds
+# The original program (single-threaded, P3 output, progress on stdout),
+# timed in this same run: median wall seconds of 3 runs, from the scene's
+# folder since it reads paths relative to the current directory.
+baseline_wall() {  # scene spp
+    local times=() TIMEFORMAT=%3R LC_ALL=C run
+    for run in 1 2 3; do
+        local seconds
+        seconds=$( { time (cd "$(dirname "$1")" && "$baseline_binary" "$(basename "$1")" "$2" "$out/base.ppm" \
+                       >/dev/null 2>&1) || echo failed; } 2>&1 )
+        rm -f "$out/base.ppm"
+        case "$seconds" in *failed*) echo "failed: $baseline_binary $1 $2" >&2; return 1 ;; esac
+        times+=("$seconds")
+    done
+    printf '%s\n' "${times[@]}" | sort -n | sed -n 2p
+}
+
+run_case() {  # name scene spp baseline-seconds
     local seconds
     seconds=$(median_wall "$2" "$3") || return
     printf '%-26s %8s %10s %10s %7.1fx\n' "$1" "$3" "$seconds" "$4" "$(awk -v b="$4" -v s="$seconds" 'BEGIN { print b / s }')"
 }
-if [ -n "$scenes" ]; then
-    run_case simple_phong "$scenes/simple_phong.json" 1 0.47
-    run_case mirror_image "$scenes/mirror_image.json" 1 0.78
-    run_case simple_phong "$scenes/simple_phong.json" 16 4.8
+
+if [ -d "$shared" ] && [ -x "$baseline_binary" ]; then
+    # Issue 9's target: >= 10x the original at 16 spp on 2 threads.
+    echo "== whole renders, 1200x800, $(nproc) threads against the original program (1 thread), same run =="
+    printf '%-26s %8s %10s %10s %8s\n' scene spp seconds original speedup
+    for case in "simple_phong 1" "mirror_image 1" "simple_phong 16" "mirror_image 16"; do
+        set -- $case
+        base=$(baseline_wall "$shared/$1.json" "$2") || continue
+        run_case "$1" "$shared/$1.json" "$2" "$base"
+    done
 else
+    # Without ../shared/ there is no original program to run: the figures
+    # in the last column are the original's, measured once on the 2-core
+    # development VM, and the ratio is context, not a same-run comparison.
+    echo "bench: ../shared/ (the coursework scenes and the original program) not present;"
+    echo "       our own jsons/ versions, against the original's figures from an earlier run"
+    echo "== whole renders, 1200x800, $(nproc) hardware threads =="
+    printf '%-26s %8s %10s %10s %8s\n' scene spp seconds quoted ratio
     run_case phong_basic "$root/jsons/phong_basic.json" 1 0.47
     run_case mirror_wall "$root/jsons/mirror_wall.json" 1 0.78
     run_case phong_basic "$root/jsons/phong_basic.json" 16 4.8
 fi
 
 echo
-echo "== whole mesh renders (phong, 1 spp) =="
-printf '%-26s %8s %10s %10s %8s\n' scene spp seconds baseline speedup
+# The original reads meshes only through its own scene layout, so these
+# two keep the figures it reached on the development VM (context only).
+echo "== whole mesh renders (phong, 1 spp), against the original's figures from an earlier run =="
+printf '%-26s %8s %10s %10s %8s\n' scene spp seconds quoted ratio
 if [ -f "$root/../shared/models/bunny.obj" ]; then
     run_case "bunny_floor (1200x800)" "$root/tests/bench/scenes/bunny_floor.json" 1 1.34
 else
