@@ -224,6 +224,7 @@ bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
         out->weight = m.transmissionFilter;
         out->pdf = passProbability_;
         out->delta = true;
+        out->passThrough = true;
         return true;
     }
     u0 -= passProbability_;

@@ -164,13 +164,19 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         if (!bsdf.sample(uLobe, uDirection.x, uDirection.y, &bs)) break;
         throughput *= bs.weight;
         if (isBlack(throughput)) break;
-        lastWasDelta = bs.delta;
-        lastPdf = bs.pdf;
         // Crossing into a subsurface material starts a medium walk;
         // leaving it (or reflecting off it from outside) ends one.
         if (m.hasSubsurface()) medium = dot(bs.wi, si.geometricNormal) < 0 ? &m : nullptr;
-        lastPoint = si.p;
-        lastNormal = lightChoiceNormal;
+        // A pass-through keeps the last scattering vertex: its light sample
+        // already reached an emitter behind this surface through
+        // transmittance(), so an emitter this ray hits is MIS-weighted
+        // against that sample, not taken whole.
+        if (!bs.passThrough) {
+            lastWasDelta = bs.delta;
+            lastPdf = bs.pdf;
+            lastPoint = si.p;
+            lastNormal = lightChoiceNormal;
+        }
         ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
 
         if (!survivesRoulette(depth, throughput, uRoulette)) break;

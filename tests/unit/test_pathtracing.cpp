@@ -180,5 +180,39 @@ TEST(PathTracing, GgxDistributionIsNormalised) {
     EXPECT_LT(ggx::smithG1(0.1f, 0.5f), 1.0f);
 }
 
+// A floor lit by an area light through a black veil of opacity 0.6 receives
+// 0.4 of the unveiled light, whatever nbounces. A pass-through used to start
+// a new MIS vertex, so a BSDF path floor -> veil -> light took full weight
+// on top of the floor's light sample through the veil: 1.55x too bright at
+// nbounces >= 2 (found by the Blender round trip against Cycles, issue 10).
+TEST(PathTracing, PartialOpacityPassesLightOnceWithoutDoubleCounting) {
+    auto floorMean = [](bool veiled, int bounces) {
+        std::string veil = veiled ? R"(,
+          {"type": "triangle", "v0": [-4, 1, -4], "v1": [4, 1, 4], "v2": [4, 1, -4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}},
+          {"type": "triangle", "v0": [-4, 1, -4], "v1": [-4, 1, 4], "v2": [4, 1, 4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}})"
+                                  : "";
+        Scene scene = loadSceneFromString(
+            R"({"rendermode": "pathtracing", "nbounces": )" + std::to_string(bounces) + R"(,
+          "camera": {"width": 24, "height": 24, "position": [0, 0.6, -0.01], "lookAt": [0, 0, 0], "upVector": [0, 0, 1], "fov": 60},
+          "scene": {"backgroundcolor": [0, 0, 0],
+            "lightsources": [{"type": "arealight", "position": [0, 2, 0], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "intensity": [4, 4, 4]}],
+            "shapes": [
+          {"type": "triangle", "v0": [-4, 0, -4], "v1": [4, 0, 4], "v2": [4, 0, -4], "material": {"kd": 1, "diffusecolor": [0.5, 0.5, 0.5]}},
+          {"type": "triangle", "v0": [-4, 0, -4], "v1": [-4, 0, 4], "v2": [4, 0, 4], "material": {"kd": 1, "diffusecolor": [0.5, 0.5, 0.5]}})" +
+                veil + "]}}",
+            "veil.json", ".");
+        auto integrator = makeIntegrator(scene);
+        RenderOptions options;
+        options.samplesPerPixel = 256;
+        RgbImage image = render(scene, *integrator, options, nullptr);
+        double sum = 0;
+        for (float v : image.pixels) sum += v;
+        return sum / double(image.pixels.size());
+    };
+    const double open = floorMean(false, 8);
+    ASSERT_GT(open, 0.05);
+    for (int bounces : {1, 2, 8}) EXPECT_NEAR(floorMean(true, bounces) / open, 0.4, 0.012) << "nbounces " << bounces;
+}
+
 }  // namespace
 }  // namespace rt

@@ -14,6 +14,10 @@ struct BsdfSample {
     Color weight;    // f * |cos| / pdf (the path throughput factor)
     Float pdf = 0;   // solid-angle pdf (of the chosen lobe times its probability)
     bool delta = false;
+    // The opacity pass-through: the path goes straight on and this point is
+    // no scattering vertex (the next emitter hit is weighed against the
+    // light sample of the vertex before, whose shadow ray crossed here).
+    bool passThrough = false;
 };
 
 // GGX (Trowbridge-Reitz) helpers, exposed for tests. Angles are measured
