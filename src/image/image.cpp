@@ -293,9 +293,16 @@ RgbImage readWithStb(const std::string &path, const std::string &data) {
     if (data.size() > size_t(INT_MAX)) fail(path, "file too large");
     const auto *buffer = reinterpret_cast<const stbi_uc *>(data.data());
     int length = int(data.size());
+    // PNG and JPEG only (SCENE_FORMAT.md), told by their signatures: stb's
+    // other readers recognise files loosely (fuzzing found 36 bytes of text
+    // that its TGA reader took for an image of 10^8 pixels).
+    static const unsigned char kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    const bool png = data.size() >= sizeof(kPng) && std::memcmp(buffer, kPng, sizeof(kPng)) == 0;
+    const bool jpeg = data.size() >= 3 && buffer[0] == 0xFF && buffer[1] == 0xD8 && buffer[2] == 0xFF;
+    if (!png && !jpeg) fail(path, "not a PPM, PFM, PNG, JPEG or EXR image");
     int width = 0, height = 0, channels = 0;
     if (!stbi_info_from_memory(buffer, length, &width, &height, &channels))
-        fail(path, "not a PPM, PFM, PNG or JPEG image (" + stbReason() + ")");
+        fail(path, std::string(png ? "damaged PNG" : "damaged JPEG") + " (" + stbReason() + ")");
     if (width <= 0 || height <= 0 || uint64_t(width) * uint64_t(height) > kMaxPixels)
         fail(path, std::to_string(width) + "x" + std::to_string(height) + " is too large");
     checkImageMemory(path, width, height, stbi_is_16_bit_from_memory(buffer, length) ? 6 : 3);

@@ -250,3 +250,24 @@ TEST_F(ImageIoTest, UnwritablePathThrowsInputError) {
     }
     EXPECT_THROW(rt::writePFM(target, floats), rt::InputError);
 }
+
+// Only PNG and JPEG go to stb, told by their signatures: 36 bytes of text
+// that stb's TGA reader took for a 12832x2313 run-length image (fuzz_image,
+// over 1 s under ASan) are refused; so is a real TGA header.
+TEST_F(ImageIoTest, OnlyPngAndJpegSignaturesReachStb) {
+    const std::string fuzzed("\x0a\x00\x0a\x20\x32\x09\x09\x09\x09\x20\x09\x09\x20\x32\x09\x09"
+                             "\x20\x20\x32\x09\x09\x09\x20\x09\x09\x20\x32\x09\x09\x09\x0d\x30\x32\x31\x31\x33",
+                             36);
+    std::string tga(18, '\0');
+    tga[2] = 2;  // uncompressed true colour
+    tga[12] = 2, tga[14] = 2, tga[16] = 24;
+    tga += std::string(2 * 2 * 3, '\x7f');
+    for (const std::string &bytes : {fuzzed, tga}) {
+        const std::string file = path("texture.tga");
+        std::ofstream(file, std::ios::binary) << bytes;
+        EXPECT_EQ(readError(file), file + ": not a PPM, PFM, PNG, JPEG or EXR image");
+    }
+    const std::string file = path("cut.png");
+    std::ofstream(file, std::ios::binary) << std::string("\x89PNG\r\n\x1a\n\0\0", 10);
+    EXPECT_EQ(readError(file).rfind(file + ": damaged PNG (", 0), 0u) << readError(file);
+}
