@@ -39,7 +39,7 @@ if(RAYTRACER_DOUBLE)
 endif()
 if(RAYTRACER_SANITIZE)
   # Every report is fatal (-fno-sanitize-recover), with whole stacks.
-  set(RT_SANITIZE_FLAGS -fsanitize=${RAYTRACER_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  set(RT_SANITIZE_FLAGS -fsanitize=${RAYTRACER_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
   target_compile_options(rt_options INTERFACE ${RT_SANITIZE_FLAGS})
   target_link_options(rt_options INTERFACE ${RT_SANITIZE_FLAGS})
   message(STATUS "Sanitizers: ${RAYTRACER_SANITIZE}")

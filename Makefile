@@ -50,9 +50,9 @@ ASAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1:verify_a
 TSAN_ENV = TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$(SANITIZER_DIR)/tsan.supp
 ASAN_CTEST_ARGS ?=
 TSAN_CTEST_ARGS ?=
-# `make test-asan-ci` (not yet in .ci/run: the ASan build alone takes ~10
-# minutes on 2 cores) leaves out the slowest tests under
-# ASan, ~25 of its ~27 minutes on 2 cores: the second mutated-scene run (the
+# `make test-asan-ci` (run by .ci/run after `make test`: a ~5 minute build
+# with line tables only, -g1, and ~3 minutes of tests on 2 cores) leaves out
+# the slowest tests under ASan, ~25 of its ~27 minutes on 2 cores: the second mutated-scene run (the
 # first, Robustness.MutatedScenes, stays), the farm/checkpoint and MPI
 # renders, the twelve 256-spp Mitsuba comparisons and the chi-square tests
 # (numerical loops over the same code the kept renders run).
@@ -123,3 +123,6 @@ fuzz: deps
 	  -DRAYTRACER_SANITIZE=address,undefined -DRAYTRACER_FUZZ=ON -DRAYTRACER_BUILD_BENCH=OFF -DRAYTRACER_MPI=OFF
 	cmake --build build-fuzz -j $(JOBS) --target fuzz_scene fuzz_obj fuzz_mtl fuzz_image fuzz_film
 	@bash tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS)
+
+# Blender exporter round trips and Cycles comparison (issue 10; not part of `make test`).
+include tools/blender/blender.mk
