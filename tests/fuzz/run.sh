@@ -3,12 +3,13 @@
 # each, with ASan+UBSan (built in), a 1 s per-input timeout and a 2 GB
 # memory limit. Exits non-zero if any harness found a crash, leak, timeout
 # or out-of-memory input (saved under BUILD_DIR/artifacts/<harness>/).
+# FUZZ_HARNESSES="image film" runs only those.
 set -uo pipefail
 BUILD_DIR=${1:?usage: run.sh BUILD_DIR SECONDS}
 SECONDS_EACH=${2:-60}
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 failed=()
-for harness in scene obj mtl image film; do
+for harness in ${FUZZ_HARNESSES:-scene obj mtl image film}; do
     binary="$BUILD_DIR/tests/fuzz/fuzz_$harness"
     [ -x "$binary" ] || { echo "fuzz: $binary not built" >&2; exit 1; }
     corpus="$BUILD_DIR/corpus/$harness"
