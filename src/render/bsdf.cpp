@@ -179,6 +179,11 @@ Color SurfaceBsdf::eval(const Vec3 &wi) const {
     return evalRough(wi, &unused);
 }
 
+Color SurfaceBsdf::evalWithPdf(const Vec3 &wi, Float *pdf) const {
+    if (roughDielectricProbability_ > 0) return evalRoughDielectric(wi, pdf);
+    return evalRough(wi, pdf);
+}
+
 Float SurfaceBsdf::pdf(const Vec3 &wi) const {
     Float p;
     if (roughDielectricProbability_ > 0)
@@ -213,6 +218,7 @@ bool SurfaceBsdf::sampleRoughDielectric(Float u, Float u1, Float u2, BsdfSample 
     if ((dot(n_, wi) > 0) != reflection) return false;
     Float p;
     Color f = evalRoughDielectric(wi, &p);
+    if (!reflection) out->etaScale = eta_ * eta_;
     return finishGlossySample(wi, f, p, out);
 }
 
@@ -252,6 +258,7 @@ bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
             // enters a denser medium: divide by eta^2 (pbrt-v4 9.5.2).
             out->weight = m.transmissionFilter / (eta * eta);
             out->pdf = dielectricProbability_ * (1 - fresnel);
+            out->etaScale = eta * eta;
         }
         out->delta = true;
         return true;

@@ -23,10 +23,12 @@ constexpr int kRussianRouletteDepth = 5;  // Mitsuba's rr_depth
 
 // Russian roulette after the first few bounces: the path survives with
 // probability q and is reweighted by 1/q, which never changes the expected
-// value. Returns false when the path ends.
-inline bool survivesRoulette(int depth, Color &throughput, Float u) {
+// value. etaScale is the product of eta^2 over the refractions so far: it
+// undoes their 1/eta^2 radiance scale, which says nothing about how much the
+// path can still carry. Returns false when the path ends.
+inline bool survivesRoulette(int depth, Color &throughput, Float etaScale, Float u) {
     if (depth + 1 < kRussianRouletteDepth) return true;
-    Float q = std::min(maxComponent(throughput), Float(0.95));
+    Float q = std::min(maxComponent(throughput) * etaScale, Float(0.95));
     if (u >= q) return false;
     throughput = throughput / q;
     return true;
@@ -60,6 +62,7 @@ PathIntegrator::~PathIntegrator() = default;
 Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const {
     const int maxBounces = scene.settings.maxBounces;
     Color result(0), throughput(1);
+    Float etaScale = 1;
     Ray ray = cameraRay;
     // The previous surface vertex, for the MIS weight of an emitter that
     // its BSDF sample hits: its pdf, point and light-choice normal.
@@ -94,7 +97,7 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
                 Vec2 uPhase = context.get2D();
                 ray = Ray{p, sampleHenyeyGreenstein(ray.d, medium->g, uPhase.x, uPhase.y)};
                 lastWasDelta = true;  // no light sampling inside the medium
-                if (!survivesRoulette(depth, throughput, context.get1D())) break;
+                if (!survivesRoulette(depth, throughput, etaScale, context.get1D())) break;
                 continue;
             }
             if (!found) break;  // a medium without a closed boundary
@@ -145,7 +148,8 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         if (bsdf.hasSmoothLobes() && !lights_->empty()) {
             LightSample ls;
             if (lights_->sample(si.p, lightChoiceNormal, uLight, uLightPoint, &ls)) {
-                Color f = bsdf.eval(ls.wi);
+                Float bsdfPdf;
+                Color f = bsdf.evalWithPdf(ls.wi, &bsdfPdf);
                 if (!isBlack(f)) {
                     Vec3 start = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, ls.wi);
                     Vec3 span = ls.position - start;
@@ -153,7 +157,7 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
                     ++context.rays;
                     Color visible = scene.transmittance(Ray{start, span / spanLength}, spanLength * (1 - Float(1e-4)));
                     if (!isBlack(visible)) {
-                        Float weight = ls.delta ? 1 : powerHeuristic(ls.pdf, bsdf.pdf(ls.wi));
+                        Float weight = ls.delta ? 1 : powerHeuristic(ls.pdf, bsdfPdf);
                         result += throughput * f * visible * ls.radiance * (weight / ls.pdf);
                     }
                 }
@@ -163,6 +167,7 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         BsdfSample bs;
         if (!bsdf.sample(uLobe, uDirection.x, uDirection.y, &bs)) break;
         throughput *= bs.weight;
+        etaScale *= bs.etaScale;
         if (isBlack(throughput)) break;
         // Crossing into a subsurface material starts a medium walk;
         // leaving it (or reflecting off it from outside) ends one.
@@ -179,7 +184,7 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
         }
         ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
 
-        if (!survivesRoulette(depth, throughput, uRoulette)) break;
+        if (!survivesRoulette(depth, throughput, etaScale, uRoulette)) break;
     }
     return result;
 }

@@ -18,6 +18,11 @@ struct BsdfSample {
     // no scattering vertex (the next emitter hit is weighed against the
     // light sample of the vertex before, whose shadow ray crossed here).
     bool passThrough = false;
+    // eta^2 of a refraction (n_transmitted / n_incident), 1 otherwise. The
+    // 1/eta^2 radiance scale in `weight` is undone by it for Russian
+    // roulette, so that paths inside glass are not killed more often
+    // (pbrt-v4's etaScale, Mitsuba's eta^2 in rr_prob).
+    Float etaScale = 1;
 };
 
 // GGX (Trowbridge-Reitz) helpers, exposed for tests. Angles are measured
@@ -43,6 +48,8 @@ public:
     Color eval(const Vec3 &wi) const;
     // Solid-angle pdf with which sample() returns wi through a non-delta lobe.
     Float pdf(const Vec3 &wi) const;
+    // Both at once, for a light sample: one evaluation instead of two.
+    Color evalWithPdf(const Vec3 &wi, Float *pdf) const;
     // u0 picks the lobe, (u1, u2) the direction. False when nothing is sampled.
     bool sample(Float u0, Float u1, Float u2, BsdfSample *out) const;
     // Whether light sampling can help (some non-delta lobe has weight).
