@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
+
+#include "raytracer/accel/simd.h"
 
 namespace rt {
 
@@ -10,6 +13,7 @@ namespace {
 Float safeSqrt(Float v) { return std::sqrt(std::max(Float(0), v)); }
 Float safeAcos(Float v) { return std::acos(clamp(v, -1, 1)); }
 
+#ifndef RT_BVH_AVX2
 // cos(max(0, a - b)) and sin(max(0, a - b)) from the sines and cosines of
 // two angles in [0, pi].
 Float cosSubClamped(Float sinA, Float cosA, Float sinB, Float cosB) {
@@ -18,6 +22,7 @@ Float cosSubClamped(Float sinA, Float cosA, Float sinB, Float cosB) {
 Float sinSubClamped(Float sinA, Float cosA, Float sinB, Float cosB) {
     return cosA > cosB ? 0 : sinA * cosB - cosA * sinB;
 }
+#endif
 
 // v rotated by `angle` about the unit axis k (Rodrigues' formula).
 Vec3 rotate(const Vec3 &v, const Vec3 &k, Float angle) {
@@ -40,108 +45,28 @@ double groupCost(const LightBounds &b, const Aabb &nodeBounds, int axis) {
 }
 
 constexpr int kBuckets = 12;
-// Past this depth every split halves the lights, so no path from the root
-// needs more than the 64 bits of a trail.
+// Past this depth every split halves the lights, so that no path from the
+// root is longer than 40 + log2(lights) < LightBvh::kMaxDepth.
 constexpr int kMedianSplitDepth = 40;
 
 }  // namespace
 
-LightBvh::PackedBounds::PackedBounds(const LightBounds &b)
-    : centre(b.bounds.centroid()),
-      radius(length(b.bounds.diagonal()) / 2),
-      w(b.w),
-      phi(b.phi),
-      cosThetaO(b.cosThetaO),
-      sinThetaO(safeSqrt(1 - b.cosThetaO * b.cosThetaO)),
-      cosThetaE(b.cosThetaE),
-      twoSided(b.twoSided) {}
+// The binary tree the build makes first; collapse() packs it into nodes of
+// kWidth children.
+struct LightBvh::BuildNode {
+    LightBounds bounds;
+    uint32_t index = 0;  // leaf: the light; interior: the second child (the first follows the node)
+    bool leaf = false;
+};
 
-// Conty Estevez and Kulla 2018, section 4.1: power over squared distance
-// times the cosine of the smallest angle theta' = max(0, thetaW - thetaO -
-// thetaB) between the direction to p and the cone of normals, as seen from
-// anywhere in the box's bounding sphere (sin thetaB = radius / distance);
-// zero past the emission spread thetaE; times the best cosine at p's
-// surface too when n is not zero. Zero only where no light of the box can
-// reach p.
-Float LightBvh::PackedBounds::importance(const Vec3 &p, const Vec3 &n) const {
-    // Branch-free: the walk down the tree meets every case in turn, and
-    // mispredicted branches cost more than computing both sides.
-    Vec3 fromCentre = p - centre;
-    Float distance2 = std::max(lengthSquared(fromCentre), Float(1e-12));
-    // Inside the bounding sphere every direction is possible (cos thetaB = -1).
-    bool inside = distance2 <= radius * radius;
-    Float inverseDistance = 1 / std::sqrt(distance2);
-    Vec3 wi = fromCentre * inverseDistance;
-    Float sinThetaB = inside ? 0 : std::min(radius * inverseDistance, Float(1));
-    Float cosThetaB = inside ? -1 : std::sqrt(std::max(Float(0), 1 - sinThetaB * sinThetaB));
-    Float cosThetaW = dot(w, wi);
-    cosThetaW = twoSided ? std::abs(cosThetaW) : cosThetaW;
-    Float sinThetaW = std::sqrt(std::max(Float(0), 1 - cosThetaW * cosThetaW));
-    Float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
-    Float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
-    Float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
-    Float result = cosThetaP <= cosThetaE ? 0 : phi * cosThetaP / std::max(distance2, radius * radius);
-    Float cosThetaI = std::abs(dot(wi, n));
-    Float sinThetaI = std::sqrt(std::max(Float(0), 1 - cosThetaI * cosThetaI));
-    bool hasNormal = n.x != 0 || n.y != 0 || n.z != 0;
-    Float cosine = hasNormal ? cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB) : 1;
-    return std::max(result * cosine, Float(0));
-}
-
-LightBounds unite(const LightBounds &a, const LightBounds &b) {
-    if (!(a.phi > 0)) return b;
-    if (!(b.phi > 0)) return a;
-    LightBounds u;
-    u.bounds = a.bounds;
-    u.bounds.extend(b.bounds);
-    u.phi = a.phi + b.phi;
-    u.cosThetaE = std::min(a.cosThetaE, b.cosThetaE);
-    u.twoSided = a.twoSided || b.twoSided;
-    // The smallest cone holding both cones (pbrt-v4 3.9.3).
-    Float thetaA = safeAcos(a.cosThetaO), thetaB = safeAcos(b.cosThetaO);
-    Float thetaD = safeAcos(dot(a.w, b.w));
-    if (std::min(thetaD + thetaB, kPi) <= thetaA) {
-        u.w = a.w;
-        u.cosThetaO = a.cosThetaO;
-        return u;
-    }
-    if (std::min(thetaD + thetaA, kPi) <= thetaB) {
-        u.w = b.w;
-        u.cosThetaO = b.cosThetaO;
-        return u;
-    }
-    Float thetaO = (thetaA + thetaD + thetaB) / 2;
-    Vec3 axis = cross(a.w, b.w);
-    if (thetaO >= kPi || !(lengthSquared(axis) > 0)) {
-        u.w = a.w;
-        u.cosThetaO = -1;
-        return u;
-    }
-    u.w = normalize(rotate(a.w, normalize(axis), thetaO - thetaA));
-    u.cosThetaO = std::cos(thetaO);
-    return u;
-}
-
-LightBvh::LightBvh(const std::vector<LightBounds> &lights) {
-    if (lights.empty()) return;
-    std::vector<uint32_t> ids(lights.size());
-    for (size_t i = 0; i < ids.size(); ++i) ids[i] = uint32_t(i);
-    trail_.assign(lights.size(), 0);
-    nodes_.reserve(2 * lights.size());
-    build(lights, ids, 0, ids.size(), 0, 0);
-    for (Node &node : nodes_) node.packed = PackedBounds(node.bounds);
-}
-
-uint32_t LightBvh::build(const std::vector<LightBounds> &lights, std::vector<uint32_t> &ids, size_t begin, size_t end,
-                         uint64_t trail, int depth) {
-    depth_ = std::max(depth_, depth);
-    const uint32_t nodeIndex = uint32_t(nodes_.size());
-    nodes_.emplace_back();
+uint32_t LightBvh::buildBinary(const std::vector<LightBounds> &lights, std::vector<uint32_t> &ids, size_t begin,
+                               size_t end, int depth, std::vector<BuildNode> &nodes) {
+    const uint32_t nodeIndex = uint32_t(nodes.size());
+    nodes.emplace_back();
     if (end - begin == 1) {
-        nodes_[nodeIndex].bounds = lights[ids[begin]];
-        nodes_[nodeIndex].index = ids[begin];
-        nodes_[nodeIndex].leaf = true;
-        trail_[ids[begin]] = trail;
+        nodes[nodeIndex].bounds = lights[ids[begin]];
+        nodes[nodeIndex].index = ids[begin];
+        nodes[nodeIndex].leaf = true;
         return nodeIndex;
     }
     Aabb bounds, centroids;
@@ -200,14 +125,238 @@ uint32_t LightBvh::build(const std::vector<LightBounds> &lights, std::vector<uin
                              return lights[a].bounds.centroid()[axis] < lights[b].bounds.centroid()[axis];
                          });
     }
-    uint32_t first = build(lights, ids, begin, middle, trail, depth + 1);
-    uint32_t second = build(lights, ids, middle, end, trail | (uint64_t(1) << depth), depth + 1);
-    nodes_[nodeIndex].index = second;
-    nodes_[nodeIndex].bounds = unite(nodes_[first].bounds, nodes_[second].bounds);
+    uint32_t first = buildBinary(lights, ids, begin, middle, depth + 1, nodes);
+    uint32_t second = buildBinary(lights, ids, middle, end, depth + 1, nodes);
+    nodes[nodeIndex].index = second;
+    nodes[nodeIndex].bounds = unite(nodes[first].bounds, nodes[second].bounds);
     return nodeIndex;
 }
 
+
+void LightBvh::Node::set(int lane, const LightBounds &b, uint32_t id) {
+    Vec3 c = b.bounds.centroid();
+    centreX[lane] = c.x;
+    centreY[lane] = c.y;
+    centreZ[lane] = c.z;
+    radius[lane] = length(b.bounds.diagonal()) / 2;
+    wX[lane] = b.w.x;
+    wY[lane] = b.w.y;
+    wZ[lane] = b.w.z;
+    phi[lane] = b.phi;
+    cosThetaO[lane] = b.cosThetaO;
+    sinThetaO[lane] = safeSqrt(1 - b.cosThetaO * b.cosThetaO);
+    cosThetaE[lane] = b.cosThetaE;
+    twoSided[lane] = b.twoSided ? 1 : 0;
+    child[lane] = id;
+}
+
+LightBounds unite(const LightBounds &a, const LightBounds &b) {
+    if (!(a.phi > 0)) return b;
+    if (!(b.phi > 0)) return a;
+    LightBounds u;
+    u.bounds = a.bounds;
+    u.bounds.extend(b.bounds);
+    u.phi = a.phi + b.phi;
+    u.cosThetaE = std::min(a.cosThetaE, b.cosThetaE);
+    u.twoSided = a.twoSided || b.twoSided;
+    // The smallest cone holding both cones (pbrt-v4 3.9.3).
+    Float thetaA = safeAcos(a.cosThetaO), thetaB = safeAcos(b.cosThetaO);
+    Float thetaD = safeAcos(dot(a.w, b.w));
+    if (std::min(thetaD + thetaB, kPi) <= thetaA) {
+        u.w = a.w;
+        u.cosThetaO = a.cosThetaO;
+        return u;
+    }
+    if (std::min(thetaD + thetaA, kPi) <= thetaB) {
+        u.w = b.w;
+        u.cosThetaO = b.cosThetaO;
+        return u;
+    }
+    Float thetaO = (thetaA + thetaD + thetaB) / 2;
+    Vec3 axis = cross(a.w, b.w);
+    if (thetaO >= kPi || !(lengthSquared(axis) > 0)) {
+        u.w = a.w;
+        u.cosThetaO = -1;
+        return u;
+    }
+    u.w = normalize(rotate(a.w, normalize(axis), thetaO - thetaA));
+    u.cosThetaO = std::cos(thetaO);
+    return u;
+}
+
+LightBvh::LightBvh(const std::vector<LightBounds> &lights) {
+    if (lights.empty()) return;
+    place_.assign(lights.size(), kNone);
+    if (lights.size() == 1) {
+        single_ = true;
+        return;
+    }
+    std::vector<uint32_t> ids(lights.size());
+    for (size_t i = 0; i < ids.size(); ++i) ids[i] = uint32_t(i);
+    std::vector<BuildNode> binary;
+    binary.reserve(2 * lights.size());
+    buildBinary(lights, ids, 0, ids.size(), 0, binary);
+    nodes_.reserve(lights.size() / (kWidth - 1) + 1);
+    collapse(binary, 0, kNone, 1);
+}
+
+// A node of up to kWidth children: the binary node's two, each interior one
+// of the most power replaced by its own two until there are kWidth. Lanes
+// the build does not fill keep phi = 0, hence importance 0.
+uint32_t LightBvh::collapse(const std::vector<BuildNode> &binary, uint32_t root, uint32_t parent, int depth) {
+    assert(depth < kMaxDepth);
+    depth_ = std::max(depth_, depth);
+    uint32_t index = uint32_t(nodes_.size());
+    nodes_.emplace_back();
+    Node &fresh = nodes_.back();
+    LightBounds none;  // a point at the origin with no power
+    none.bounds.extend(Vec3(0));
+    for (int lane = 0; lane < kWidth; ++lane) fresh.set(lane, none, kNone);
+    fresh.parent = parent;
+
+    std::array<uint32_t, kWidth> children{};
+    int count = 0;
+    children[size_t(count++)] = root + 1;
+    children[size_t(count++)] = binary[root].index;
+    while (count < kWidth) {
+        int widest = -1;
+        for (int k = 0; k < count; ++k) {
+            const BuildNode &c = binary[children[size_t(k)]];
+            if (!c.leaf && (widest < 0 || c.bounds.phi > binary[children[size_t(widest)]].bounds.phi)) widest = k;
+        }
+        if (widest < 0) break;
+        uint32_t split = children[size_t(widest)];
+        children[size_t(widest)] = split + 1;
+        children[size_t(count++)] = binary[split].index;
+    }
+    nodes_[index].count = count;
+    for (int lane = 0; lane < count; ++lane) {
+        const BuildNode &c = binary[children[size_t(lane)]];
+        uint32_t place = index * kWidth + uint32_t(lane);
+        uint32_t id;
+        if (c.leaf) {
+            id = c.index | kLeaf;
+            place_[c.index] = place;
+            depth_ = std::max(depth_, depth);
+        } else {
+            // The recursion may grow nodes_: no reference is held across it.
+            id = collapse(binary, children[size_t(lane)], place, depth + 1);
+        }
+        nodes_[index].set(lane, c.bounds, id);
+    }
+    return index;
+}
+
+namespace {
+
+// cos(max(0, a - b)) from the sines and cosines of two angles in [0, pi].
+#ifdef RT_BVH_AVX2
+inline __m256 cosSubClamped8(__m256 sinA, __m256 cosA, __m256 sinB, __m256 cosB) {
+    __m256 sum = _mm256_fmadd_ps(cosA, cosB, _mm256_mul_ps(sinA, sinB));
+    return _mm256_blendv_ps(sum, _mm256_set1_ps(1), _mm256_cmp_ps(cosA, cosB, _CMP_GT_OQ));
+}
+inline __m256 sinSubClamped8(__m256 sinA, __m256 cosA, __m256 sinB, __m256 cosB) {
+    __m256 difference = _mm256_fmsub_ps(sinA, cosB, _mm256_mul_ps(cosA, sinB));
+    return _mm256_blendv_ps(difference, _mm256_setzero_ps(), _mm256_cmp_ps(cosA, cosB, _CMP_GT_OQ));
+}
+inline __m256 sqrtClamped8(__m256 v) { return _mm256_sqrt_ps(_mm256_max_ps(v, _mm256_setzero_ps())); }
+#endif
+
+}  // namespace
+
+// Conty Estevez and Kulla 2018, section 4.1: power over squared distance
+// times the cosine of the smallest angle theta' = max(0, thetaW - thetaO -
+// thetaB) between the direction to p and the cone of normals, as seen from
+// anywhere in the box's bounding sphere (sin thetaB = radius / distance);
+// zero past the emission spread thetaE; times the best cosine at p's
+// surface too when n is not zero. Zero only where no light of the box can
+// reach p. All lanes at once, without branches.
+void LightBvh::importances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out) {
+    bool hasNormal = n.x != 0 || n.y != 0 || n.z != 0;
+#ifdef RT_BVH_AVX2
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1);
+    __m256 fx = _mm256_sub_ps(_mm256_set1_ps(p.x), _mm256_load_ps(node.centreX));
+    __m256 fy = _mm256_sub_ps(_mm256_set1_ps(p.y), _mm256_load_ps(node.centreY));
+    __m256 fz = _mm256_sub_ps(_mm256_set1_ps(p.z), _mm256_load_ps(node.centreZ));
+    __m256 distance2 = _mm256_fmadd_ps(fx, fx, _mm256_fmadd_ps(fy, fy, _mm256_mul_ps(fz, fz)));
+    distance2 = _mm256_max_ps(distance2, _mm256_set1_ps(1e-12f));
+    __m256 radius = _mm256_load_ps(node.radius);
+    __m256 radius2 = _mm256_mul_ps(radius, radius);
+    // Inside the bounding sphere every direction is possible (cos thetaB = -1).
+    __m256 inside = _mm256_cmp_ps(distance2, radius2, _CMP_LE_OQ);
+    __m256 inverseDistance = _mm256_div_ps(one, _mm256_sqrt_ps(distance2));
+    __m256 wix = _mm256_mul_ps(fx, inverseDistance), wiy = _mm256_mul_ps(fy, inverseDistance),
+           wiz = _mm256_mul_ps(fz, inverseDistance);
+    __m256 sinThetaB = _mm256_blendv_ps(_mm256_min_ps(_mm256_mul_ps(radius, inverseDistance), one), zero, inside);
+    __m256 cosThetaB = _mm256_blendv_ps(sqrtClamped8(_mm256_fnmadd_ps(sinThetaB, sinThetaB, one)),
+                                        _mm256_set1_ps(-1), inside);
+    __m256 cosThetaW = _mm256_fmadd_ps(
+        _mm256_load_ps(node.wX), wix,
+        _mm256_fmadd_ps(_mm256_load_ps(node.wY), wiy, _mm256_mul_ps(_mm256_load_ps(node.wZ), wiz)));
+    __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    __m256 twoSided = _mm256_cmp_ps(_mm256_load_ps(node.twoSided), zero, _CMP_NEQ_OQ);
+    cosThetaW = _mm256_blendv_ps(cosThetaW, _mm256_and_ps(cosThetaW, absMask), twoSided);
+    __m256 sinThetaW = sqrtClamped8(_mm256_fnmadd_ps(cosThetaW, cosThetaW, one));
+    __m256 cosThetaO = _mm256_load_ps(node.cosThetaO), sinThetaO = _mm256_load_ps(node.sinThetaO);
+    __m256 cosThetaX = cosSubClamped8(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
+    __m256 sinThetaX = sinSubClamped8(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
+    __m256 cosThetaP = cosSubClamped8(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
+    __m256 result = _mm256_div_ps(_mm256_mul_ps(_mm256_load_ps(node.phi), cosThetaP), _mm256_max_ps(distance2, radius2));
+    result = _mm256_blendv_ps(result, zero, _mm256_cmp_ps(cosThetaP, _mm256_load_ps(node.cosThetaE), _CMP_LE_OQ));
+    if (hasNormal) {
+        __m256 cosThetaI = _mm256_and_ps(
+            _mm256_fmadd_ps(wix, _mm256_set1_ps(n.x),
+                            _mm256_fmadd_ps(wiy, _mm256_set1_ps(n.y), _mm256_mul_ps(wiz, _mm256_set1_ps(n.z)))),
+            absMask);
+        __m256 sinThetaI = sqrtClamped8(_mm256_fnmadd_ps(cosThetaI, cosThetaI, one));
+        result = _mm256_mul_ps(result, cosSubClamped8(sinThetaI, cosThetaI, sinThetaB, cosThetaB));
+    }
+    // max(x, 0) with 0 first: a NaN lane becomes 0.
+    _mm256_storeu_ps(out, _mm256_max_ps(result, zero));
+#else
+    for (int k = 0; k < kWidth; ++k) {
+        Vec3 fromCentre = p - Vec3(node.centreX[k], node.centreY[k], node.centreZ[k]);
+        Float radius = node.radius[k];
+        Float distance2 = std::max(lengthSquared(fromCentre), Float(1e-12));
+        bool inside = distance2 <= radius * radius;
+        Float inverseDistance = 1 / std::sqrt(distance2);
+        Vec3 wi = fromCentre * inverseDistance;
+        Float sinThetaB = inside ? 0 : std::min(radius * inverseDistance, Float(1));
+        Float cosThetaB = inside ? -1 : safeSqrt(1 - sinThetaB * sinThetaB);
+        Float cosThetaW = dot(Vec3(node.wX[k], node.wY[k], node.wZ[k]), wi);
+        cosThetaW = node.twoSided[k] != 0 ? std::abs(cosThetaW) : cosThetaW;
+        Float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
+        Float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, node.sinThetaO[k], node.cosThetaO[k]);
+        Float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, node.sinThetaO[k], node.cosThetaO[k]);
+        Float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
+        Float result =
+            cosThetaP <= node.cosThetaE[k] ? 0 : node.phi[k] * cosThetaP / std::max(distance2, radius * radius);
+        if (hasNormal) {
+            Float cosThetaI = std::abs(dot(wi, n));
+            Float sinThetaI = safeSqrt(1 - cosThetaI * cosThetaI);
+            result *= cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB);
+        }
+        out[k] = result > 0 ? result : 0;
+    }
+#endif
+}
+
+double LightBvh::choiceProbability(const Node &node, const Vec3 &p, const Vec3 &n, int lane) {
+    alignas(32) Float importance[kWidth];
+    importances(node, p, n, importance);
+    double total = 0;
+    for (int k = 0; k < node.count; ++k) total += double(importance[k]);
+    return total > 0 ? double(importance[lane]) / total : 0;
+}
+
 bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *light, Float *pmf) const {
+    if (single_) {
+        // A lone light is taken unweighed (if it cannot reach p it adds
+        // nothing anyway), and pmf() agrees.
+        *light = 0;
+        *pmf = 1;
+        return true;
+    }
     if (nodes_.empty()) return false;
     // The remapped u runs in double: a deep tree spends many of its bits.
     double u = double(uLight);
@@ -215,49 +364,57 @@ bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *ligh
     uint32_t i = 0;
     for (;;) {
         const Node &node = nodes_[i];
-        if (node.leaf) {
-            // Below the root, the parent's choice already saw its importance;
-            // a lone light is taken unweighed (one that cannot reach p adds
-            // nothing anyway), and pmf() agrees.
-            *light = node.index;
+        alignas(32) Float importance[kWidth];
+        importances(node, p, n, importance);
+        // The same sum, in the same order, as choiceProbability().
+        double total = 0;
+        for (int k = 0; k < node.count; ++k) total += double(importance[k]);
+        if (!(total > 0)) return false;
+        double target = u * total, before = 0;
+        int lane = -1;
+        for (int k = 0; k < node.count; ++k) {
+            double after = before + double(importance[k]);
+            if (target < after) {
+                lane = k;
+                break;
+            }
+            before = after;
+        }
+        if (lane < 0) {
+            // u * total rounded up to total: the last lane that can be chosen.
+            for (lane = node.count - 1; !(importance[lane] > 0); --lane) {
+            }
+            before = total - double(importance[lane]);
+        }
+        double chosen = double(importance[lane]);
+        probability *= chosen / total;
+        u = std::min(std::max(target - before, 0.0) / chosen, 0x1.fffffffffffffp-1);
+        uint32_t child = node.child[lane];
+        if (child & kLeaf) {
+            *light = child & ~kLeaf;
             *pmf = Float(probability);
             return true;
         }
-        double first = nodes_[i + 1].packed.importance(p, n);
-        double second = nodes_[node.index].packed.importance(p, n);
-        if (!(first + second > 0)) return false;
-        double pFirst = first / (first + second);
-        if (u < pFirst) {
-            u = std::min(u / pFirst, 0x1.fffffffffffffp-1);
-            probability *= pFirst;
-            i = i + 1;
-        } else {
-            double pSecond = second / (first + second);
-            u = std::min((u - pFirst) / pSecond, 0x1.fffffffffffffp-1);
-            probability *= pSecond;
-            i = node.index;
-        }
+        i = child;
     }
 }
 
 Float LightBvh::pmf(const Vec3 &p, const Vec3 &n, uint32_t light) const {
-    if (light >= trail_.size()) return 0;
-    uint64_t trail = trail_[light];
+    if (light >= place_.size()) return 0;
+    if (single_) return 1;
+    // The places from the light up to the root, then their probabilities
+    // multiplied from the root down, in sample()'s order.
+    uint32_t places[kMaxDepth];
+    int count = 0;
+    for (uint32_t place = place_[light]; place != kNone; place = nodes_[place / kWidth].parent)
+        places[count++] = place;
     double probability = 1;
-    uint32_t i = 0;
-    for (;;) {
-        const Node &node = nodes_[i];
-        if (node.leaf) {
-            return Float(probability);
-        }
-        double first = nodes_[i + 1].packed.importance(p, n);
-        double second = nodes_[node.index].packed.importance(p, n);
-        if (!(first + second > 0)) return 0;
-        bool takeSecond = trail & 1;
-        probability *= (takeSecond ? second : first) / (first + second);
-        trail >>= 1;
-        i = takeSecond ? node.index : i + 1;
+    while (count > 0) {
+        uint32_t place = places[--count];
+        probability *= choiceProbability(nodes_[place / kWidth], p, n, int(place % kWidth));
+        if (!(probability > 0)) return 0;
     }
+    return Float(probability);
 }
 
 }  // namespace rt

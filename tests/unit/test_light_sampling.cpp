@@ -333,8 +333,10 @@ TEST(LightBvh, NeverZeroForALightThatCanReachThePoint) {
 TEST(LightBvh, HundredThousandLightsStayShallow) {
     std::vector<LightBounds> lights = randomLights(100000, 21);
     LightBvh bvh(lights);
-    EXPECT_LE(bvh.depth(), 63);
-    EXPECT_GT(bvh.depth(), 15);  // 2^17 > 100000 leaves
+    // Nodes of 8: 8^5 < 100000 <= 8^6, so at least 6 levels; a balanced
+    // build keeps it close to that.
+    EXPECT_LE(bvh.depth(), 12);
+    EXPECT_GE(bvh.depth(), 6);
     Vec3 p(0.1f, 0.2f, 0.3f), n(0, 1, 0);
     for (int k = 0; k < 1000; ++k) {
         uint32_t light;

@@ -32,45 +32,58 @@ LightBounds unite(const LightBounds &a, const LightBounds &b);
 
 class LightBvh {
 public:
+    // Children per node: one AVX2 register of importances.
+    static constexpr int kWidth = 8;
+
     LightBvh() = default;
     // lights[i] bounds light i; lights of zero power must be left out.
     explicit LightBvh(const std::vector<LightBounds> &lights);
 
-    bool empty() const { return nodes_.empty(); }
+    bool empty() const { return nodes_.empty() && !single_; }
     // Picks a light for point p with normal n (zero: none) from u in [0,1);
     // false when no light can reach p.
     bool sample(const Vec3 &p, const Vec3 &n, Float u, uint32_t *light, Float *pmf) const;
     // The probability that sample() picks `light` at p.
     Float pmf(const Vec3 &p, const Vec3 &n, uint32_t light) const;
-    // The deepest leaf's depth (the root's is 0).
+    // The deepest light's depth: 0 for a lone light, 1 for one of the
+    // root's children.
     int depth() const { return depth_; }
 
 private:
-    // A node's bounds as importance() reads them: the box as its bounding
-    // sphere, and the sines it would otherwise recompute at every visit.
-    struct PackedBounds {
-        Vec3 centre;
-        Float radius = 0;
-        Vec3 w;
-        Float phi = 0;
-        Float cosThetaO = 1, sinThetaO = 0, cosThetaE = 1;
-        bool twoSided = false;
-        explicit PackedBounds(const LightBounds &b);
-        PackedBounds() = default;
-        Float importance(const Vec3 &p, const Vec3 &n) const;
+    // Up to kWidth children's bounds, struct of arrays, as importance()
+    // reads them: each box as its bounding sphere, and the sines it would
+    // otherwise recompute at every visit. An unused lane has phi = 0.
+    struct alignas(32) Node {
+        Float centreX[kWidth], centreY[kWidth], centreZ[kWidth], radius[kWidth];
+        Float wX[kWidth], wY[kWidth], wZ[kWidth], phi[kWidth];
+        Float cosThetaO[kWidth], sinThetaO[kWidth], cosThetaE[kWidth];
+        Float twoSided[kWidth];  // 1 or 0
+        // A light (kLeaf set) or a node index.
+        uint32_t child[kWidth];
+        uint32_t parent = kNone;  // node * kWidth + lane in it; kNone at the root
+        int count = 0;
+        void set(int lane, const LightBounds &bounds, uint32_t child);
     };
-    struct Node {
-        LightBounds bounds;  // while building
-        PackedBounds packed;
-        uint32_t index = 0;  // leaf: the light; interior: the second child (the first follows the node)
-        bool leaf = false;
-    };
-    uint32_t build(const std::vector<LightBounds> &lights, std::vector<uint32_t> &ids, size_t begin, size_t end,
-                   uint64_t trail, int depth);
+    static constexpr uint32_t kLeaf = 0x80000000u;
+    static constexpr uint32_t kNone = 0xffffffffu;
+    // The longest walk: median splits past kMedianSplitDepth bound it.
+    static constexpr int kMaxDepth = 128;
 
-    std::vector<Node> nodes_;
-    // Per light, the path from the root: bit d says which child at depth d.
-    std::vector<uint64_t> trail_;
+    // The importance of each lane of `node` at p (Conty Estevez and Kulla
+    // 2018, section 4.1); unused lanes give 0.
+    static void importances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
+    // The probability of taking `lane` at `node`: its share of the sum.
+    static double choiceProbability(const Node &node, const Vec3 &p, const Vec3 &n, int lane);
+
+    struct BuildNode;
+    static uint32_t buildBinary(const std::vector<LightBounds> &lights, std::vector<uint32_t> &ids, size_t begin,
+                                size_t end, int depth, std::vector<BuildNode> &nodes);
+    uint32_t collapse(const std::vector<BuildNode> &binary, uint32_t root, uint32_t parent, int depth);
+
+    std::vector<Node> nodes_;  // root at 0
+    // Per light: node * kWidth + lane where it is a child.
+    std::vector<uint32_t> place_;
+    bool single_ = false;  // one light: it is always chosen
     int depth_ = 0;
 };
 
