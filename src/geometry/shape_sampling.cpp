@@ -106,13 +106,11 @@ double sphericalTriangleToSample(const TriangleGeometry &tri, const Vec3 &ref) {
 struct SphericalRectangle {
     Vec3 origin, x, y, z;
     Float x0 = 0, y0 = 0, x1 = 0, y1 = 0, z0 = 0;
-    Float b0 = 0, b1 = 0, k = 0, solidAngle = 0;
+    // b0, b1 and k of the paper, k as (cos k, sin k); the solid angle S.
+    Float b0 = 0, b1 = 0, cosK = 1, sinK = 0, solidAngle = 0;
 
-    SphericalRectangle(const Rectangle &rect, const Vec3 &ref) : origin(ref) {
-        Float exLength = length(rect.ex), eyLength = length(rect.ey);
-        x = rect.ex / exLength;
-        y = rect.ey / eyLength;
-        z = cross(x, y);
+    SphericalRectangle(const Rectangle &rect, const Vec3 &ref) : origin(ref), x(rect.x), y(rect.y) {
+        z = rect.normal;
         Vec3 d = rect.corner - origin;
         z0 = dot(d, z);
         if (z0 > 0) {
@@ -121,40 +119,46 @@ struct SphericalRectangle {
         }
         x0 = dot(d, x);
         y0 = dot(d, y);
-        x1 = x0 + exLength;
-        y1 = y0 + eyLength;
+        x1 = x0 + rect.xLength;
+        y1 = y0 + rect.yLength;
         if (!(std::abs(z0) > 0)) return;
         // Normals of the four planes through the origin and an edge.
         Vec3 n0 = normalize(Vec3(0, z0, -y0)), n1 = normalize(Vec3(-z0, 0, x1));
         Vec3 n2 = normalize(Vec3(0, -z0, y1)), n3 = normalize(Vec3(z0, 0, -x0));
-        // The interior angles g_i between neighbouring planes come in two
-        // sums, g0 + g1 and g2 + g3, each from one atan2 of the product of
-        // their unit complex numbers (cos = -n_i . n_j, sin = |n_i x n_j|,
-        // well conditioned where an acos of the dot would not be).
-        auto angleSum = [](const Vec3 &a, const Vec3 &b, const Vec3 &c) {
-            Float cosAB = -dot(a, b), sinAB = length(cross(a, b));
-            Float cosBC = -dot(b, c), sinBC = length(cross(b, c));
-            Float sum = std::atan2(sinAB * cosBC + cosAB * sinBC, cosAB * cosBC - sinAB * sinBC);
-            return sum < 0 ? sum + 2 * kPi : sum;
-        };
-        Float g01 = angleSum(n0, n1, n2), g23 = angleSum(n2, n3, n0);
+        // The interior angle g_i between neighbouring planes as a unit
+        // complex number (cos = -n_i . n_j, sin = |n_i x n_j|), well
+        // conditioned where an acos of the dot would not be. Sums of angles
+        // are products: k = 2 pi - g2 - g3 is conj(e^{i g2} e^{i g3}), and
+        // S = g0 + g1 + g2 + g3 - 2 pi, in (0, 2 pi), is one atan2.
+        auto turn = [](const Vec3 &a, const Vec3 &b) { return Vec2(-dot(a, b), length(cross(a, b))); };
+        auto times = [](Vec2 a, Vec2 b) { return Vec2(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); };
+        Vec2 g23 = times(turn(n2, n3), turn(n3, n0));
+        Vec2 all = times(times(turn(n0, n1), turn(n1, n2)), g23);
+        cosK = g23.x;
+        sinK = -g23.y;
+        // Unit numbers multiplied in float drift from |z| = 1 by a few ulps:
+        // renormalise k, which the sampler uses as cos and sin.
+        Float kLength = std::sqrt(cosK * cosK + sinK * sinK);
+        cosK /= kLength;
+        sinK /= kLength;
+        solidAngle = std::atan2(all.y, all.x);
+        if (solidAngle < 0) solidAngle += 2 * kPi;
         b0 = n0.z;
         b1 = n2.z;
-        k = 2 * kPi - g23;
-        solidAngle = g01 - k;
-        if (!(solidAngle > 0) || !std::isfinite(solidAngle)) solidAngle = 0;
+        if (!(solidAngle > 0) || !std::isfinite(solidAngle) || !std::isfinite(kLength)) solidAngle = 0;
     }
 
     bool usable() const { return solidAngle > Float(kMinSphericalRectangle); }
     // Whether sample and pdf use the spherical rectangle (they decide alike).
     static bool worthIt(const Rectangle &rect, const Vec3 &ref) {
-        return !subtendsLittle(ref, rect.corner + (rect.ex + rect.ey) / 2, rect.area(), kSmallRectangle);
+        return !subtendsLittle(ref, rect.corner + (rect.ex + rect.ey) / 2, rect.area, kSmallRectangle);
     }
 
     // Urena et al. 2013, algorithm 1: the point for (u, v) in [0,1)^2.
+    // au = u S + k, its sine and cosine by angle addition.
     Vec3 sample(Float u, Float v) const {
-        Float au = u * solidAngle + k;
-        Float sinAu = std::sin(au), cosAu = std::cos(au);
+        Float sinUS = std::sin(u * solidAngle), cosUS = std::cos(u * solidAngle);
+        Float sinAu = sinUS * cosK + cosUS * sinK, cosAu = cosUS * cosK - sinUS * sinK;
         Float fu = (cosAu * b0 - b1) / (std::abs(sinAu) > Float(1e-30) ? sinAu : Float(1e-30));
         Float cu = clamp(std::copysign(Float(1), fu) / std::sqrt(fu * fu + b0 * b0), -1, 1);
         Float xu = clamp(-(cu * z0) / std::max(std::sqrt(std::max(Float(0), 1 - cu * cu)), Float(1e-30)), x0, x1);
@@ -309,15 +313,25 @@ Float triangleSamplePdf(const TriangleGeometry &tri, const Vec3 &ref, const Vec3
 
 // --- rectangle --------------------------------------------------------------
 
+Rectangle::Rectangle(const Vec3 &c, const Vec3 &e1, const Vec3 &e2) : corner(c), ex(e1), ey(e2) {
+    xLength = length(ex);
+    yLength = length(ey);
+    x = ex / xLength;
+    y = ey / yLength;
+    Vec3 n = cross(ex, ey);
+    area = length(n);
+    normal = n / area;
+}
+
 bool sampleRectangle(const Rectangle &rect, const Vec3 &ref, Vec2 u, ShapeSample *out) {
     auto byArea = [&] {
-        return finishAreaSample(ref, rect.corner + rect.ex * u.x + rect.ey * u.y, rect.normal(), rect.area(), out);
+        return finishAreaSample(ref, rect.corner + rect.ex * u.x + rect.ey * u.y, rect.normal, rect.area, out);
     };
     if (!SphericalRectangle::worthIt(rect, ref)) return byArea();
     SphericalRectangle spherical(rect, ref);
     if (!spherical.usable()) return byArea();
     out->p = spherical.sample(u.x, u.y);
-    out->n = rect.normal();
+    out->n = rect.normal;
     out->pdf = Float(1 / spherical.solidAngle);
     return std::isfinite(out->pdf);
 }
@@ -327,7 +341,7 @@ Float rectangleSamplePdf(const Rectangle &rect, const Vec3 &ref, const Vec3 &poi
         SphericalRectangle spherical(rect, ref);
         if (spherical.usable()) return Float(1 / spherical.solidAngle);
     }
-    return areaToSolidAngle(ref, point, rect.normal(), rect.area());
+    return areaToSolidAngle(ref, point, rect.normal, rect.area);
 }
 
 }  // namespace rt

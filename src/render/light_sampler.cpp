@@ -59,7 +59,7 @@ LightSampler::LightSampler(const Scene &scene) : scene_(&scene) {
             size_t before = emitters_.size();
             rectangles_.push_back(rect);
             add(Kind::Rectangle, uint32_t(rectangles_.size() - 1), area->intensity,
-                surfaceBounds(box, rect.normal(), 1, rect.area(), area->intensity));
+                surfaceBounds(box, rect.normal, 1, rect.area, area->intensity));
             if (emitters_.size() == before) continue;
             for (size_t t : {first, first + 1}) {
                 triangleLight_[t] = int32_t(before);

@@ -39,8 +39,11 @@ Float triangleSamplePdf(const TriangleGeometry &triangle, const Vec3 &ref, const
 // area when the solid angle is tiny. Its normal is normalize(ex x ey).
 struct Rectangle {
     Vec3 corner, ex, ey;
-    Vec3 normal() const { return normalize(cross(ex, ey)); }
-    Float area() const { return length(cross(ex, ey)); }
+    // The frame the samplers use, from the edges once: unit edges, their
+    // lengths, the unit normal and the area.
+    Vec3 x, y, normal;
+    Float xLength = 0, yLength = 0, area = 0;
+    Rectangle(const Vec3 &corner, const Vec3 &ex, const Vec3 &ey);
 };
 bool sampleRectangle(const Rectangle &rectangle, const Vec3 &ref, Vec2 u, ShapeSample *out);
 Float rectangleSamplePdf(const Rectangle &rectangle, const Vec3 &ref, const Vec3 &point);
