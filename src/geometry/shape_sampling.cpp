@@ -32,12 +32,6 @@ DVec3 normalize(const DVec3 &v) {
 }
 double safeSqrt(double v) { return std::sqrt(std::max(0.0, v)); }
 
-// Angle between unit vectors without acos's loss near 0 and pi (pbrt-v4 3.3.2).
-double angleBetween(const DVec3 &a, const DVec3 &b) {
-    if (dot(a, b) < 0) return kPiD - 2 * std::asin(std::min(1.0, length(a + b) / 2));
-    return 2 * std::asin(std::min(1.0, length(b - a) / 2));
-}
-
 // Solid-angle density of area sampling: d^2 / (|cos| A).
 Float areaToSolidAngle(const Vec3 &ref, const Vec3 &point, const Vec3 &normal, Float area) {
     Vec3 w = point - ref;
@@ -91,12 +85,32 @@ constexpr double kMinSphericalRectangle = 1e-3;
 
 Float triangleArea(const TriangleGeometry &t) { return Float(0.5) * length(cross(t.e1, t.e2)); }
 
+// The unit directions from ref to a triangle's corners, in double.
+struct TriangleCorners {
+    DVec3 a, b, c;
+    TriangleCorners(const TriangleGeometry &tri, const Vec3 &ref) {
+        DVec3 o(ref), v0(tri.v0);
+        a = normalize(v0 - o);
+        b = normalize(v0 + DVec3(tri.e1) - o);
+        c = normalize(v0 + DVec3(tri.e2) - o);
+    }
+    // Van Oosterom and Strackee 1983.
+    double solidAngle() const {
+        double numerator = std::abs(dot(a, cross(b, c)));
+        double denominator = 1 + dot(a, b) + dot(b, c) + dot(c, a);
+        return 2 * std::atan2(numerator, denominator);
+    }
+};
+
 // The solid angle of the spherical triangle to sample, or 0 when the
 // triangle is sampled by area. sample and pdf decide alike.
-double sphericalTriangleToSample(const TriangleGeometry &tri, const Vec3 &ref) {
-    if (subtendsLittle(ref, tri.v0 + (tri.e1 + tri.e2) / 3, triangleArea(tri), kSmallTriangle)) return 0;
-    double solidAngle = sphericalTriangleArea(tri, ref);
+double sphericalTriangleToSample(const TriangleCorners &corners) {
+    double solidAngle = corners.solidAngle();
     return solidAngle > kMinSphericalTriangle && solidAngle < kMaxSphericalTriangle ? solidAngle : 0;
+}
+
+bool triangleSubtendsLittle(const TriangleGeometry &tri, const Vec3 &ref) {
+    return subtendsLittle(ref, tri.v0 + (tri.e1 + tri.e2) / 3, triangleArea(tri), kSmallTriangle);
 }
 
 // Urena et al. 2013, section 3: the spherical rectangle of `rect` seen from
@@ -258,34 +272,32 @@ Float cylinderSamplePdf(const Cylinder &c, const Vec3 &ref, const Vec3 &point, c
 // --- triangle ---------------------------------------------------------------
 
 double sphericalTriangleArea(const TriangleGeometry &tri, const Vec3 &ref) {
-    DVec3 o(ref), v0(tri.v0);
-    DVec3 a = normalize(v0 - o), b = normalize(v0 + DVec3(tri.e1) - o), c = normalize(v0 + DVec3(tri.e2) - o);
-    double numerator = std::abs(dot(a, cross(b, c)));
-    double denominator = 1 + dot(a, b) + dot(b, c) + dot(c, a);
-    return 2 * std::atan2(numerator, denominator);
+    return TriangleCorners(tri, ref).solidAngle();
 }
 
 bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeSample *out) {
     const Vec3 n = tri.geometricNormal();
-    double solidAngle = sphericalTriangleToSample(tri, ref);
-    if (solidAngle == 0) {
+    auto byArea = [&] {
         // Uniform on the triangle (pbrt-v4 A.5.5, square-root mapping).
         Float su = std::sqrt(u.x);
         Vec3 p = tri.v0 + tri.e1 * (su * (1 - u.y)) + tri.e2 * (su * u.y);
         return finishAreaSample(ref, p, n, triangleArea(tri), out);
-    }
+    };
+    if (triangleSubtendsLittle(tri, ref)) return byArea();
+    const TriangleCorners corners(tri, ref);
+    double area = sphericalTriangleToSample(corners);
+    if (area == 0) return byArea();
     // Arvo 1995, "Stratified Sampling of Spherical Triangles": vertex A's
     // angle alpha, the area A' = u0 * area cut off along edge AC, the
-    // point C' on AC, then a point on the arc from B to C'.
-    DVec3 o(ref), v0(tri.v0);
-    DVec3 a = normalize(v0 - o), b = normalize(v0 + DVec3(tri.e1) - o), c = normalize(v0 + DVec3(tri.e2) - o);
-    DVec3 nab = normalize(cross(a, b)), nbc = normalize(cross(b, c)), nca = normalize(cross(c, a));
-    double alpha = angleBetween(nab, -nca), beta = angleBetween(nbc, -nab), gamma = angleBetween(nca, -nbc);
-    double area = alpha + beta + gamma - kPiD;
-    if (!(area > 0)) return false;
+    // point C' on AC, then a point on the arc from B to C'. The area is the
+    // solid angle above (alpha + beta + gamma - pi, computed better), and
+    // alpha's sine and cosine come from the two planes' normals.
+    const DVec3 &a = corners.a, &b = corners.b, &c = corners.c;
+    DVec3 nab = normalize(cross(a, b)), nca = normalize(cross(c, a));
+    double cosAlpha = -dot(nab, nca), sinAlpha = length(cross(nab, nca));
+    double alpha = std::atan2(sinAlpha, cosAlpha);
     double areaPart = double(u.x) * area;
     double s = std::sin(areaPart - alpha), t = std::cos(areaPart - alpha);
-    double cosAlpha = std::cos(alpha), sinAlpha = std::sin(alpha);
     double uu = t - cosAlpha, vv = s + sinAlpha * dot(a, b);
     double q = ((vv * t - uu * s) * cosAlpha - vv) / ((vv * s + uu * t) * sinAlpha);
     q = std::clamp(q, -1.0, 1.0);
@@ -294,20 +306,22 @@ bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeS
     z = std::clamp(z, -1.0, 1.0);
     DVec3 direction = normalize(b * z + normalize(cPrime - b * dot(cPrime, b)) * safeSqrt(1 - z * z));
     // Where that direction meets the triangle's plane.
-    DVec3 normal(n);
+    DVec3 o(ref), normal(n);
     double denominator = dot(direction, normal);
     if (denominator == 0) return false;
-    double distance = dot(v0 - o, normal) / denominator;
+    double distance = dot(DVec3(tri.v0) - o, normal) / denominator;
     if (!(distance > 0)) return false;
     out->p = (o + direction * distance).toVec3();
     out->n = n;
-    out->pdf = Float(1 / solidAngle);
+    out->pdf = Float(1 / area);
     return std::isfinite(out->pdf);
 }
 
 Float triangleSamplePdf(const TriangleGeometry &tri, const Vec3 &ref, const Vec3 &point) {
-    double solidAngle = sphericalTriangleToSample(tri, ref);
-    if (solidAngle > 0) return Float(1 / solidAngle);
+    if (!triangleSubtendsLittle(tri, ref)) {
+        double solidAngle = sphericalTriangleToSample(TriangleCorners(tri, ref));
+        if (solidAngle > 0) return Float(1 / solidAngle);
+    }
     return areaToSolidAngle(ref, point, tri.geometricNormal(), triangleArea(tri));
 }
 
