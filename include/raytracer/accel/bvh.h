@@ -250,7 +250,7 @@ bool Bvh::closerHitInLeaf(NodeRef ref, const Ray &ray, const PacketRay &packetRa
         uint32_t id = otherIds_[i];
         bool held = holding || found;
         // One step past the limit once a hit is held, so a tie is seen at all.
-        Float reach = held ? std::nextafter(*closest, kInfinity) : *closest;
+        Float reach = held ? nextFloatUp(*closest) : *closest;
         Hit candidate;
         if (other(id, ray, reach, &candidate) && takesOver(candidate.t, id, *closest, held, hit->primitive)) {
             candidate.primitive = id;

@@ -164,7 +164,7 @@ inline bool intersectPacket(const TrianglePacket &p, const PacketRay &r, Float &
 #else
     bool found = false;
     // One step past tMax, so that a tie at tMax is seen at all.
-    const Float reach = holding ? std::nextafter(tMax, kInfinity) : tMax;
+    const Float reach = holding ? nextFloatUp(tMax) : tMax;
     for (int lane = 0; lane < kPacketWidth; ++lane) {
         Float t, b1, b2;
         if (!p.lane(lane).intersect(r.ray, reach, &t, &b1, &b2)) continue;

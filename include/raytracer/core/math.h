@@ -35,6 +35,8 @@ inline float nextFloatUp(float v) {
     std::memcpy(&v, &bits, sizeof bits);
     return v;
 }
+// The double build's (Float = double) hit tests step their limits too.
+inline double nextFloatUp(double v) { return std::nextafter(v, std::numeric_limits<double>::infinity()); }
 inline float nextFloatDown(float v) {
     if (std::isinf(v) && v < 0) return v;
     if (v == 0.0f) v = -0.0f;  // +0 steps down like -0
