@@ -45,6 +45,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 REFERENCES = os.path.join(ROOT, "tests", "references", "pathtracing")
 MITSUBA_TOOLS = os.path.join(ROOT, "..", "shared", "tools", "mitsuba")
 LLVM = "/usr/lib/x86_64-linux-gnu/libLLVM-19.so"
+# The eight scenes of ../shared/scenes/pathtracing (copied here; the others
+# of the manifest are ours): issue 7's geometric-mean target is over these.
+SHARED_SCENES = ("cornell_diffuse", "cornell_nbounces2", "cornell_specular", "roughness_sweep",
+                 "pointlight_falloff", "emissive_mesh", "thinlens", "furnace")
 
 try:
     import numpy as np
@@ -162,8 +166,9 @@ class Mitsuba:
         self.threads = dr.thread_count()
         self.version = mi.__version__
 
-    def time(self, scene_path, spp, sampler, seed):
-        """(seconds of the timed render, image) after one warm-up render."""
+    def time(self, scene_path, spp, sampler, seed, repeat=1):
+        """(seconds of the fastest of `repeat` timed renders, image) after one
+        warm-up render."""
         d, converter = self.tm.build(self.mi, scene_path)
         d["sensor"]["sampler"]["type"] = sampler
         d["sensor"]["sampler"]["sample_count"] = spp   # ldsampler warns about 1 otherwise
@@ -172,9 +177,12 @@ class Mitsuba:
         finally:  # the converter's rewritten OBJ files, read by now
             shutil.rmtree(converter.tmpdir, ignore_errors=True)
         self.tm.render(self.mi, scene, spp, seed + 1, progress=False)     # compiles the kernels
-        start = time.perf_counter()
-        img = self.tm.render(self.mi, scene, spp, seed, progress=False)
-        return time.perf_counter() - start, img
+        best, img = float("inf"), None
+        for _ in range(max(repeat, 1)):
+            start = time.perf_counter()
+            img = self.tm.render(self.mi, scene, spp, seed, progress=False)
+            best = min(best, time.perf_counter() - start)
+        return best, img
 
 
 def load_mitsuba(threads, wanted):
@@ -211,6 +219,9 @@ def main():
     ap.add_argument("--samplers", default="", help="our samplers to run (default: all --help lists)")
     ap.add_argument("--mitsuba-samplers", default="independent,stratified,multijitter,ldsampler")
     ap.add_argument("--no-mitsuba", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="timed renders per renderer and sampler, same seed; the fastest counts (default 3: "
+                         "on a shared machine one render's time moves by 10-20%%)")
     a = ap.parse_args()
 
     raytracer = os.path.join(a.build if os.path.isabs(a.build) else os.path.join(ROOT, a.build), "raytracer")
@@ -236,6 +247,7 @@ def main():
     threads = a.threads or os.cpu_count()
     print(f"== path tracing: {a.spp} spp, {threads} threads, seed {a.seed}, "
           f"relMSE against tests/references/pathtracing ==")
+    print(f"each time: the fastest of {max(a.repeat, 1)} renders")
     print("ours: " + raytracer + ", samplers: " + ", ".join(s or "(default; no --sampler option)" for s in samplers)
           + (" (render time from --timings; loading and writing excluded)" if timings
              else " (wall time of the whole process)"))
@@ -248,7 +260,7 @@ def main():
     header = f"{'scene':<20} {'renderer':<22} {'seconds':>8} {'relMSE':>10} {'t x relMSE':>11}"
     print(header + ("   time-to-equal-error Mitsuba/ours" if mitsuba else ""))
 
-    ratios_independent, ratios_best = [], []
+    ratios_independent, ratios_best, shared_best = [], [], []
     with tempfile.TemporaryDirectory(prefix="bench_pt_") as tmp:
         for name in names:
             entry = manifest[name]
@@ -259,7 +271,8 @@ def main():
                 label = "ours " + (sampler or "default")
                 out = os.path.join(tmp, f"{name}_{sampler}.pfm")
                 try:
-                    seconds = run_ours(raytracer, scene, a.spp, sampler, a.threads, a.seed, out, timings)
+                    seconds = min(run_ours(raytracer, scene, a.spp, sampler, a.threads, a.seed, out, timings)
+                                  for _ in range(max(a.repeat, 1)))
                 except RuntimeError as e:
                     print(f"{name:<20} {label:<22} failed: {e}")
                     continue
@@ -270,7 +283,7 @@ def main():
             for sampler in mi_samplers:
                 label = "mitsuba " + sampler
                 try:
-                    seconds, img = mitsuba.time(scene, a.spp, sampler, a.seed)
+                    seconds, img = mitsuba.time(scene, a.spp, sampler, a.seed, a.repeat)
                 except Exception as e:
                     print(f"{name:<20} {label:<22} failed: {type(e).__name__}: {e}")
                     continue
@@ -285,6 +298,8 @@ def main():
                     line += f" vs independent {ratios_independent[-1]:6.2f}x"
                 best_mi = min(theirs, key=theirs.get)
                 ratios_best.append(theirs[best_mi] / best_ours)
+                if name in SHARED_SCENES:
+                    shared_best.append(ratios_best[-1])
                 line += f", vs best ({best_mi}) {ratios_best[-1]:6.2f}x"
                 print(line)
             print()
@@ -296,6 +311,9 @@ def main():
               f"median {median(ratios_independent):.2f}x")
         print(f"  vs Mitsuba's best sampler: geometric mean {geomean(ratios_best):.2f}x, "
               f"median {median(ratios_best):.2f}x")
+        if shared_best:
+            print(f"  vs Mitsuba's best sampler, the {len(shared_best)} scenes of ../shared/scenes/pathtracing: "
+                  f"geometric mean {geomean(shared_best):.2f}x")
     return 0
 
 
