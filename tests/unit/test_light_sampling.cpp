@@ -346,6 +346,36 @@ TEST(LightBvh, HundredThousandLightsStayShallow) {
     }
 }
 
+TEST(LightBvh, CoincidentLightsShareTheChoiceEqually) {
+    // 3000 identical point lights leave the cost-based split nothing to
+    // split on: the build halves them by count (the median split) and the
+    // wide tree must still choose each with probability 1/3000, from any
+    // point, sample() and pmf() agreeing.
+    LightBounds b;
+    b.bounds.extend(Vec3(1, 2, 3));
+    b.phi = 2;
+    b.cosThetaO = -1;
+    b.cosThetaE = 0;
+    std::vector<LightBounds> lights(3000, b);
+    LightBvh bvh(lights);
+    EXPECT_LE(bvh.depth(), 8);
+    for (Vec3 p : {Vec3(0, 0, 0), Vec3(1, 2, 3), Vec3(-5, 4, 9)}) {
+        double sum = 0;
+        for (uint32_t i = 0; i < lights.size(); ++i) {
+            double pmf = bvh.pmf(p, Vec3(0), i);
+            ASSERT_NEAR(pmf, 1.0 / 3000, 1e-9) << "light " << i;
+            sum += pmf;
+        }
+        EXPECT_NEAR(sum, 1, 1e-5);
+        for (int k = 0; k < 200; ++k) {
+            uint32_t light;
+            Float probability;
+            ASSERT_TRUE(bvh.sample(p, Vec3(0), Float(k + 0.5f) / 200, &light, &probability));
+            EXPECT_EQ(probability, bvh.pmf(p, Vec3(0), light));
+        }
+    }
+}
+
 // --- the whole light sampler -------------------------------------------------
 
 // Four kinds of emitter around one reference point, none hiding another.
