@@ -136,30 +136,35 @@ struct SphericalRectangle {
         x1 = x0 + rect.xLength;
         y1 = y0 + rect.yLength;
         if (!(std::abs(z0) > 0)) return;
-        // Normals of the four planes through the origin and an edge.
-        Vec3 n0 = normalize(Vec3(0, z0, -y0)), n1 = normalize(Vec3(-z0, 0, x1));
-        Vec3 n2 = normalize(Vec3(0, -z0, y1)), n3 = normalize(Vec3(z0, 0, -x0));
-        // The interior angle g_i between neighbouring planes as a unit
-        // complex number (cos = -n_i . n_j, sin = |n_i x n_j|), well
-        // conditioned where an acos of the dot would not be. Sums of angles
-        // are products: k = 2 pi - g2 - g3 is conj(e^{i g2} e^{i g3}), and
-        // S = g0 + g1 + g2 + g3 - 2 pi, in (0, 2 pi), is one atan2.
-        auto turn = [](const Vec3 &a, const Vec3 &b) { return Vec2(-dot(a, b), length(cross(a, b))); };
-        auto times = [](Vec2 a, Vec2 b) { return Vec2(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); };
-        Vec2 g23 = times(turn(n2, n3), turn(n3, n0));
-        Vec2 all = times(times(turn(n0, n1), turn(n1, n2)), g23);
-        cosK = g23.x;
-        sinK = -g23.y;
-        // Unit numbers multiplied in float drift from |z| = 1 by a few ulps:
-        // renormalise k, which the sampler uses as cos and sin.
-        Float kLength = std::sqrt(cosK * cosK + sinK * sinK);
-        cosK /= kLength;
-        sinK /= kLength;
-        solidAngle = std::atan2(all.y, all.x);
-        if (solidAngle < 0) solidAngle += 2 * kPi;
-        b0 = n0.z;
-        b1 = n2.z;
-        if (!(solidAngle > 0) || !std::isfinite(solidAngle) || !std::isfinite(kLength)) solidAngle = 0;
+        // The planes through the origin and each edge have normals
+        // n0 = (0, z0, -y0), n1 = (-z0, 0, x1), n2 = (0, -z0, y1) and
+        // n3 = (z0, 0, -x0). The interior angle g_i between neighbours is
+        // the argument of (-n_i . n_j, |n_i x n_j|), which in these
+        // coordinates is (+-x y, |z0| times the distance to the corner they
+        // share) over |n_i| |n_j|; a positive factor leaves the argument
+        // alone, so no normal is normalised. Well conditioned where an acos
+        // of the dot would not be. Sums of angles are products: k = 2 pi -
+        // g2 - g3 is conj(e^{i g2} e^{i g3}), and S = g0 + g1 + g2 + g3 -
+        // 2 pi, in (0, 2 pi), is one atan2. In double: the products reach
+        // the eighth power of the coordinates.
+        struct Complex {
+            double re, im;
+            Complex operator*(const Complex &o) const { return {re * o.re - im * o.im, re * o.im + im * o.re}; }
+        };
+        double dx0 = x0, dx1 = x1, dy0 = y0, dy1 = y1, dz0 = z0, z2 = dz0 * dz0, height = std::abs(dz0);
+        auto corner = [&](double x, double y) { return height * std::sqrt(x * x + y * y + z2); };
+        Complex g0{dy0 * dx1, corner(dx1, dy0)}, g1{-dx1 * dy1, corner(dx1, dy1)};
+        Complex g2{dx0 * dy1, corner(dx0, dy1)}, g3{-dx0 * dy0, corner(dx0, dy0)};
+        Complex g23 = g2 * g3, all = g0 * g1 * g23;
+        double kLength = std::sqrt(g23.re * g23.re + g23.im * g23.im);
+        cosK = Float(g23.re / kLength);
+        sinK = Float(-g23.im / kLength);
+        double angle = std::atan2(all.im, all.re);
+        solidAngle = Float(angle < 0 ? angle + 2 * kPiD : angle);
+        // n0.z and n2.z of the unit normals.
+        b0 = Float(-dy0 / std::sqrt(z2 + dy0 * dy0));
+        b1 = Float(dy1 / std::sqrt(z2 + dy1 * dy1));
+        if (!(solidAngle > 0) || !std::isfinite(solidAngle) || !(kLength > 0) || !std::isfinite(kLength)) solidAngle = 0;
     }
 
     bool usable() const { return solidAngle > Float(kMinSphericalRectangle); }
