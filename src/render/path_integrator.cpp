@@ -60,6 +60,21 @@ PathIntegrator::PathIntegrator(const Scene &scene) : lights_(std::make_unique<Li
 PathIntegrator::~PathIntegrator() = default;
 
 Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const {
+    return trace(scene, cameraRay, context, nullptr, false);
+}
+
+void PathIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active,
+                                   SampleContext *contexts, Color *out) const {
+    Hit hits[kRayBatch];
+    uint32_t hitMask = scene.intersectBatch(cameraRays, kUnlimitedBatch, active, hits);
+    for (uint32_t m = active; m; m &= m - 1) {
+        int i = countTrailingZeros(m);
+        out[i] = trace(scene, cameraRays[i], contexts[i], &hits[i], hitMask >> i & 1);
+    }
+}
+
+Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleContext &context, const Hit *first,
+                            bool firstFound) const {
     const int maxBounces = scene.settings.maxBounces;
     Color result(0), throughput(1);
     Float etaScale = 1;
@@ -77,7 +92,13 @@ Color PathIntegrator::radiance(const Scene &scene, const Ray &cameraRay, SampleC
     for (int depth = 0;; ++depth) {
         ++context.rays;
         Hit hit;
-        bool found = scene.intersect(ray, kInfinity, &hit);
+        bool found;
+        if (depth == 0 && first) {
+            hit = *first;
+            found = firstFound;
+        } else {
+            found = scene.intersect(ray, kInfinity, &hit);
+        }
         if (medium) {
             // Volumetric random walk: free flight by one channel's sigma_t,
             // chosen uniformly; the pdf is the average over channels

@@ -227,7 +227,8 @@ TEST(RenderLoop, NaNSamplesAreDroppedAndCounted) {
 // glass, meshes and, in binary mode, plain hits.
 TEST(RenderLoop, BatchedRaysMatchSingleRays) {
     for (const char *name : {"jsons/tabletop_phong.json", "jsons/area_light.json", "jsons/refraction.json",
-                             "jsons/tabletop.json", "jsons/binary_shapes.json", "TestSuite/mirror_chain.json"}) {
+                             "jsons/tabletop.json", "jsons/binary_shapes.json", "TestSuite/mirror_chain.json",
+                             "jsons/pt_materials.json", "jsons/pt_subsurface.json", "jsons/pt_tabletop.json"}) {
         SCOPED_TRACE(name);
         Scene scene = loadScene((kSourceDir / name).string());
         auto integrator = makeIntegrator(scene);

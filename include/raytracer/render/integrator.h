@@ -137,8 +137,16 @@ public:
     explicit PathIntegrator(const Scene &scene);
     ~PathIntegrator() override;
     Color radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const override;
+    // The block's camera rays go through the BVH together (the same hits
+    // as one by one); each path goes on alone from its first hit.
+    void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
+                       Color *out) const override;
 
 private:
+    // The path from cameraRay; `first` is its hit when already traced
+    // (null: trace it here), `found` whether there was one.
+    Color trace(const Scene &scene, const Ray &cameraRay, SampleContext &context, const Hit *first,
+                bool found) const;
     std::unique_ptr<class LightSampler> lights_;
 };
 
