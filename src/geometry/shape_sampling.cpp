@@ -66,11 +66,14 @@ Float oneMinusCosConeMax(Float sin2ThetaMax) {
 // area sampling is as good as the spherical constructions, at a fraction
 // of their cost (several inverse trigonometric calls). Measured on the
 // Cornell boxes (128x128, 64 spp, Sobol sampler): spherical rectangles
-// wherever area > 0.02 d^2 lowered relMSE 17% but cost 40-60% more time
-// per sample, so rectangles take the spherical path only right beside
-// them (area > d^2); on emissive_mesh spherical triangles above 0.02 d^2
-// lowered relMSE 13% at no measurable cost.
-constexpr Float kSmallTriangle = Float(0.02);
+// wherever area > 0.02 d^2 lowered relMSE 16-34% but cost 30-35% more time
+// per sample, and from 0.3 d^2 they won on one box and lost on three
+// scenes, so rectangles take the spherical path only right beside them
+// (area > d^2). Spherical triangles from 0.02 d^2 cost 40% more time on a
+// Cornell box lit by two emissive triangles (relMSE 1.47e-3 against
+// 1.68e-3 from 0.25 d^2): from 0.25 d^2 time x relMSE is 1.17x better
+// there and 1.02x on emissive_mesh (whose render is 18% faster).
+constexpr Float kSmallTriangle = Float(0.25);
 constexpr Float kSmallRectangle = Float(1);
 bool subtendsLittle(const Vec3 &ref, const Vec3 &centroid, Float area, Float limit) {
     return area < limit * lengthSquared(centroid - ref);
