@@ -13,6 +13,7 @@
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/bsdf.h"
 #include "raytracer/render/renderer.h"
+#include "temp_dir_test.h"
 
 namespace rt {
 namespace {
@@ -59,6 +60,43 @@ INSTANTIATE_TEST_SUITE_P(PathTracing, MitsubaReference,
 // lampshade and an arealight), rough glass, and a rough-glass furnace.
 INSTANTIATE_TEST_SUITE_P(OurScenes, MitsubaReference,
                          ::testing::Values("emissive_spheres", "many_lights", "rough_glass", "rough_glass_furnace"));
+
+// An arealight is a one-sided, black, emitting parallelogram
+// (SCENE_FORMAT.md), so cornell_diffuse with its light rebuilt as two
+// emissive triangles is the same picture: it must meet cornell_diffuse's
+// own reference and thresholds. The triangles take the other light
+// samplers (the light BVH's choice between two lights, spherical triangles
+// near the light, area sampling farther away).
+class EmissiveTriangles : public rt_test::TempDirTest {};
+
+TEST_F(EmissiveTriangles, MatchTheArealightsReference) {
+    nlohmann::json manifest = nlohmann::json::parse(std::ifstream(kReferences / "manifest.json"));
+    const nlohmann::json &entry = manifest["scenes"]["cornell_diffuse"];
+    nlohmann::json scene = nlohmann::json::parse(std::ifstream(kReferences / "cornell_diffuse.json"));
+    const nlohmann::json light = scene["scene"]["lightsources"].at(0);
+    ASSERT_EQ(light["type"], "arealight");
+    auto corner = [&](double su, double sv) {
+        nlohmann::json p = nlohmann::json::array();
+        for (int a = 0; a < 3; ++a)
+            p.push_back(light["position"][a].get<double>() + su * light["u"][a].get<double>() +
+                        sv * light["v"][a].get<double>());
+        return p;
+    };
+    nlohmann::json material = {{"kd", 0}, {"ks", 0}, {"diffusecolor", {0, 0, 0}}, {"emission", light["intensity"]}};
+    // Winding (corner 0, +u, +u+v) keeps the geometric normal along u x v,
+    // the side the arealight emits from.
+    nlohmann::json c0 = corner(-1, -1), c1 = corner(1, -1), c2 = corner(1, 1), c3 = corner(-1, 1);
+    scene["scene"]["lightsources"] = nlohmann::json::array();
+    scene["scene"]["shapes"].push_back({{"type", "triangle"}, {"v0", c0}, {"v1", c1}, {"v2", c2}, {"material", material}});
+    scene["scene"]["shapes"].push_back({{"type", "triangle"}, {"v0", c0}, {"v1", c2}, {"v2", c3}, {"material", material}});
+    RgbImage test = renderScene(write("cornell_triangles.json", scene.dump()), 256);
+    RgbImage reference = readImage((kReferences / entry["reference"].get<std::string>()).string());
+    ConvergenceComparison c = compareConvergence(test, reference, 8);
+    const nlohmann::json &limits = entry["thresholds_256spp"];
+    EXPECT_LE(c.relMSE, limits["relmse_max"].get<double>());
+    EXPECT_LE(c.blockRelMSE, limits["relmse_block8_max"].get<double>());
+    EXPECT_LE(c.meanError, limits["mean_ratio_err_max"].get<double>());
+}
 
 // White furnace, analytic (no reference image): a diffuse sphere of albedo 0.8
 // under a uniform white environment is exactly 0.8 everywhere; the background 1.
