@@ -144,9 +144,9 @@ public:
 
 private:
     // The path from cameraRay; `first` is its hit when already traced
-    // (null: trace it here), `found` whether there was one.
+    // (null: trace it here), `firstFound` whether there was one.
     Color trace(const Scene &scene, const Ray &cameraRay, SampleContext &context, const Hit *first,
-                bool found) const;
+                bool firstFound) const;
     std::unique_ptr<class LightSampler> lights_;
 };
 
