@@ -167,7 +167,8 @@ struct SphericalRectangle {
         // n0.z and n2.z of the unit normals.
         b0 = Float(-dy0 / std::sqrt(z2 + dy0 * dy0));
         b1 = Float(dy1 / std::sqrt(z2 + dy1 * dy1));
-        if (!(solidAngle > 0) || !std::isfinite(solidAngle) || !(kLength > 0) || !std::isfinite(kLength)) solidAngle = 0;
+        if (!(solidAngle > 0) || !std::isfinite(solidAngle) || !(kLength > 0) || !std::isfinite(kLength))
+            solidAngle = 0;
     }
 
     bool usable() const { return solidAngle > Float(kMinSphericalRectangle); }

@@ -301,7 +301,8 @@ void LightBvh::importances(const Node &node, const Vec3 &p, const Vec3 &n, Float
     __m256 cosThetaX = cosSubClamped8(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     __m256 sinThetaX = sinSubClamped8(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     __m256 cosThetaP = cosSubClamped8(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
-    __m256 result = _mm256_div_ps(_mm256_mul_ps(_mm256_load_ps(node.phi), cosThetaP), _mm256_max_ps(distance2, radius2));
+    __m256 result =
+        _mm256_div_ps(_mm256_mul_ps(_mm256_load_ps(node.phi), cosThetaP), _mm256_max_ps(distance2, radius2));
     result = _mm256_blendv_ps(result, zero, _mm256_cmp_ps(cosThetaP, _mm256_load_ps(node.cosThetaE), _CMP_LE_OQ));
     if (hasNormal) {
         __m256 cosThetaI = _mm256_and_ps(

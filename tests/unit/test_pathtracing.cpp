@@ -13,7 +13,6 @@
 #include "raytracer/io/scene_loader.h"
 #include "raytracer/render/bsdf.h"
 #include "raytracer/render/renderer.h"
-#include "temp_dir_test.h"
 
 namespace rt {
 namespace {
@@ -24,14 +23,15 @@ namespace fs = std::filesystem;
 // README there for where each file came from).
 const fs::path kReferences = fs::path(RAYTRACER_SOURCE_DIR) / "tests" / "references" / "pathtracing";
 
-RgbImage renderScene(const fs::path &scene, int spp) {
-    Scene loaded = loadScene(scene.string());
-    auto integrator = makeIntegrator(loaded);
+RgbImage renderScene(const Scene &scene, int spp, uint64_t seed = 0) {
+    auto integrator = makeIntegrator(scene);
     RenderOptions options;
     options.samplesPerPixel = spp;
-    options.seed = 1;
-    return render(loaded, *integrator, options, nullptr);
+    options.seed = seed;
+    return render(scene, *integrator, options, nullptr);
 }
+
+RgbImage renderScene(const fs::path &scene, int spp) { return renderScene(loadScene(scene.string()), spp, 1); }
 
 class MitsubaReference : public ::testing::TestWithParam<std::string> {};
 
@@ -67,9 +67,7 @@ INSTANTIATE_TEST_SUITE_P(OurScenes, MitsubaReference,
 // own reference and thresholds. The triangles take the other light
 // samplers (the light BVH's choice between two lights, spherical triangles
 // near the light, area sampling farther away).
-class EmissiveTriangles : public rt_test::TempDirTest {};
-
-TEST_F(EmissiveTriangles, MatchTheArealightsReference) {
+TEST(EmissiveTriangles, MatchTheArealightsReference) {
     nlohmann::json manifest = nlohmann::json::parse(std::ifstream(kReferences / "manifest.json"));
     const nlohmann::json &entry = manifest["scenes"]["cornell_diffuse"];
     nlohmann::json scene = nlohmann::json::parse(std::ifstream(kReferences / "cornell_diffuse.json"));
@@ -87,9 +85,13 @@ TEST_F(EmissiveTriangles, MatchTheArealightsReference) {
     // the side the arealight emits from.
     nlohmann::json c0 = corner(-1, -1), c1 = corner(1, -1), c2 = corner(1, 1), c3 = corner(-1, 1);
     scene["scene"]["lightsources"] = nlohmann::json::array();
-    scene["scene"]["shapes"].push_back({{"type", "triangle"}, {"v0", c0}, {"v1", c1}, {"v2", c2}, {"material", material}});
-    scene["scene"]["shapes"].push_back({{"type", "triangle"}, {"v0", c0}, {"v1", c2}, {"v2", c3}, {"material", material}});
-    RgbImage test = renderScene(write("cornell_triangles.json", scene.dump()), 256);
+    auto triangle = [&](const nlohmann::json &a, const nlohmann::json &b, const nlohmann::json &c) {
+        return nlohmann::json{{"type", "triangle"}, {"v0", a}, {"v1", b}, {"v2", c}, {"material", material}};
+    };
+    scene["scene"]["shapes"].push_back(triangle(c0, c1, c2));
+    scene["scene"]["shapes"].push_back(triangle(c0, c2, c3));
+    Scene loaded = loadSceneFromString(scene.dump(), "cornell_triangles.json", kReferences.string());
+    RgbImage test = renderScene(loaded, 256, 1);
     RgbImage reference = readImage((kReferences / entry["reference"].get<std::string>()).string());
     ConvergenceComparison c = compareConvergence(test, reference, 8);
     const nlohmann::json &limits = entry["thresholds_256spp"];
@@ -106,10 +108,7 @@ TEST(PathTracing, FurnaceIsAnalytic) {
       "scene": {"backgroundcolor": [1, 1, 1], "shapes": [
         {"type": "sphere", "center": [0, 0, 0], "radius": 0.8, "material": {"kd": 1, "ks": 0, "diffusecolor": [0.8, 0.8, 0.8]}}]}})",
                                       "furnace.json", ".");
-    auto integrator = makeIntegrator(scene);
-    RenderOptions options;
-    options.samplesPerPixel = 64;
-    RgbImage image = render(scene, *integrator, options, nullptr);
+    RgbImage image = renderScene(scene, 64);
     // Centre pixels see the sphere, corners the background. With RR the
     // estimate is noisy: 64 samples of a value in [0, ~1.25] -> ~2% error.
     double sphere = 0;
@@ -171,10 +170,7 @@ RgbImage renderMedium(const std::string &sigmaA, const std::string &sigmaS, int 
         {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"kd": 0, "refractiveindex": 1,
           "sigma_a": )" + sigmaA + R"(, "sigma_s": )" + sigmaS + R"(, "g": 0.3}}]}})",
                                       "medium.json", ".");
-    auto integrator = makeIntegrator(scene);
-    RenderOptions options;
-    options.samplesPerPixel = spp;
-    return render(scene, *integrator, options, nullptr);
+    return renderScene(scene, spp);
 }
 
 // Mean of the 3x3 pixels around the centre (all see the sphere's middle).
@@ -239,10 +235,7 @@ TEST(PathTracing, PartialOpacityPassesLightOnceWithoutDoubleCounting) {
           {"type": "triangle", "v0": [-4, 0, -4], "v1": [-4, 0, 4], "v2": [4, 0, 4], "material": {"kd": 1, "diffusecolor": [0.5, 0.5, 0.5]}})" +
                 veil + "]}}",
             "veil.json", ".");
-        auto integrator = makeIntegrator(scene);
-        RenderOptions options;
-        options.samplesPerPixel = 256;
-        RgbImage image = render(scene, *integrator, options, nullptr);
+        RgbImage image = renderScene(scene, 256);
         double sum = 0;
         for (float v : image.pixels) sum += v;
         return sum / double(image.pixels.size());
