@@ -4,7 +4,9 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "raytracer/render/tonemap.h"
@@ -71,6 +73,7 @@ public:
             kind = scene.settings.mode == RenderMode::PathTracing ? SamplerKind::ZSobol : SamplerKind::Stratified;
         if (kind == SamplerKind::ZSobol)
             sobol_ = std::make_unique<ZSobolSampler>(camera_.width(), camera_.height(), spp_, seed_);
+        plainGrid_ = !sobol_ && !progressive_ && !thinLens_ && (spp_ == 1 || pattern_.isGrid());
     }
 
     bool adaptive() const { return noiseThreshold_ > 0; }
@@ -100,7 +103,7 @@ private:
                      TileCounts *counts) const {
         const size_t tileWidth = size_t(tile.x1 - tile.x0);
         uint32_t active = 0;
-        uint64_t pixelHash[kRayBatch], pixelIndex[kRayBatch];
+        uint64_t pixelHash[kRayBatch], pixelSeeds[kRayBatch];
         PixelAccumulator *accumulator[kRayBatch];
         for (int k = 0; k < kRayBatch; ++k) {
             int px = x + k % 4, py = y + k / 4;
@@ -108,21 +111,34 @@ private:
             accumulator[k] = &pixels[size_t(py - tile.y0) * tileWidth + size_t(px - tile.x0)];
             if (accumulator[k]->done) continue;
             active |= 1u << k;
-            pixelIndex[k] = uint64_t(py) * uint64_t(camera_.width()) + uint64_t(px);
-            pixelHash[k] = hashPixels_ ? mix64(seed_ ^ mix64(pixelIndex[k] + 1)) : 0;
+            uint64_t pixelIndex = uint64_t(py) * uint64_t(camera_.width()) + uint64_t(px);
+            pixelHash[k] = hashPixels_ ? mix64(seed_ ^ mix64(pixelIndex + 1)) : 0;
+            pixelSeeds[k] = pixelSeed(seed_, pixelIndex);
         }
         for (int s = first; s < last; ++s) {
-            SampleContext contexts[kRayBatch];
-            Ray cameraRays[kRayBatch];
-            Color values[kRayBatch];
-            for (uint32_t m = active; m; m &= m - 1) {
-                int k = countTrailingZeros(m);
-                int px = x + k % 4, py = y + k / 4;
-                Vec2 offset(Float(0.5), Float(0.5)), lens(Float(0.5), Float(0.5));
-                cameraSample(px, py, s, pixelIndex[k], pixelHash[k], &contexts[k], &offset, &lens);
-                cameraRays[k] = camera_.generateRay(Float(px) + offset.x, Float(py) + offset.y, lens);
+            // Only the active lanes are built (callgrind: zeroing whole
+            // arrays was a tenth of a Phong sample's instructions).
+            Uninitialized<SampleContext> contexts;
+            Uninitialized<Ray> cameraRays;
+            Uninitialized<Color> values;
+            Float filmX[kRayBatch], filmY[kRayBatch];
+            Vec2 lens[kRayBatch];
+            if (plainGrid_) {
+                gridSamples(x, y, s, active, pixelSeeds, contexts.data(), filmX, filmY);
+            } else {
+                for (uint32_t m = active; m; m &= m - 1) {
+                    int k = countTrailingZeros(m);
+                    int px = x + k % 4, py = y + k / 4;
+                    Vec2 offset(Float(0.5), Float(0.5));
+                    lens[k] = Vec2(Float(0.5), Float(0.5));
+                    cameraSample(px, py, s, {pixelSeeds[k], uint64_t(s)}, pixelHash[k], &contexts[k], &offset,
+                                 &lens[k]);
+                    filmX[k] = Float(px) + offset.x;
+                    filmY[k] = Float(py) + offset.y;
+                }
             }
-            integrator_.radianceBatch(scene_, cameraRays, active, contexts, values);
+            camera_.generateRays(filmX, filmY, lens, active, cameraRays.data());
+            integrator_.radianceBatch(scene_, cameraRays.data(), active, contexts.data(), values.data());
             for (uint32_t m = active; m; m &= m - 1) {
                 int k = countTrailingZeros(m);
                 counts->rays += contexts[k].rays;
@@ -137,18 +153,60 @@ private:
         for (uint32_t m = active; m; m &= m - 1) accumulator[countTrailingZeros(m)]->samples += last - first;
     }
 
-    // The sample's context, and where in the pixel and on the lens its
-    // camera ray starts. One sample in all goes through the pixel centre.
-    void cameraSample(int px, int py, int s, uint64_t pixelIndex, uint64_t pixelHash, SampleContext *context,
-                      Vec2 *offset, Vec2 *lens) const {
+    // kRayBatch objects whose storage is left as it is: each lane is
+    // constructed (or assigned, for trivial types) only when it is active.
+    template <typename T>
+    class Uninitialized {
+    public:
+        static_assert(std::is_trivially_destructible<T>::value, "lanes are never destroyed");
+        T *data() { return std::launder(reinterpret_cast<T *>(storage_)); }
+        T &operator[](int k) { return data()[k]; }
+
+    private:
+        alignas(T) unsigned char storage_[kRayBatch * sizeof(T)];
+    };
+
+    // What cameraSample() gives a pinhole's grid-stratified samples (or
+    // one sample per pixel), for all lanes at once: sample s lies in the
+    // same cell of every pixel, and each lane draws its jitter from its own
+    // stream, which its context then goes on with.
+    void gridSamples(int x, int y, int s, uint32_t active, const uint64_t *pixelSeeds, SampleContext *contexts,
+                     Float *filmX, Float *filmY) const {
+        if (!pattern_.isGrid()) {
+            for (uint32_t m = active; m; m &= m - 1) {
+                int k = countTrailingZeros(m);
+                ::new (&contexts[k]) SampleContext(SampleContext::PixelStream{pixelSeeds[k], uint64_t(s)});
+                filmX[k] = Float(x + k % 4) + Float(0.5);
+                filmY[k] = Float(y + k / 4) + Float(0.5);
+            }
+            return;
+        }
+        Float column, row;
+        pattern_.gridCell(s, &column, &row);
+        const Float inverse = pattern_.inverseGridSize();
+        for (uint32_t m = active; m; m &= m - 1) {
+            int k = countTrailingZeros(m);
+            Rng rng = sampleRng(pixelSeeds[k], uint64_t(s));
+            Float jx = rng.uniform(), jy = rng.uniform();
+            ::new (&contexts[k]) SampleContext(rng);
+            filmX[k] = Float(x + k % 4) + (column + jx) * inverse;
+            filmY[k] = Float(y + k / 4) + (row + jy) * inverse;
+        }
+    }
+
+    // The sample's context, built in *context, and where in the pixel and
+    // on the lens its camera ray starts. One sample in all goes through the
+    // pixel centre.
+    void cameraSample(int px, int py, int s, SampleContext::PixelStream stream, uint64_t pixelHash,
+                      SampleContext *context, Vec2 *offset, Vec2 *lens) const {
         if (sobol_) {
-            *context = SampleContext(*sobol_, sobol_->sampleKey(px, py, s), seed_, pixelIndex, uint64_t(s));
+            ::new (context) SampleContext(*sobol_, sobol_->sampleKey(px, py, s), stream);
             Vec2 position = context->get2D();
             if (spp_ > 1) *offset = position;
             if (thinLens_) *lens = context->get2D();
             return;
         }
-        *context = SampleContext(seed_, pixelIndex, uint64_t(s));
+        ::new (context) SampleContext(stream);
         if (progressive_) *offset = PixelSamplePattern::progressivePosition(s, pixelHash);
         else if (spp_ > 1) *offset = pattern_.position(s, pixelHash, context->rng());
         // A pinhole has no lens to sample (and its streams stay shorter).
@@ -186,6 +244,7 @@ private:
     std::unique_ptr<ZSobolSampler> sobol_;
     bool progressive_;  // the number of samples a pixel takes is not known up front
     bool thinLens_, hashPixels_;
+    bool plainGrid_;  // gridSamples() makes the camera samples
 };
 
 // Runs work() on threadCount threads, the calling one among them. With

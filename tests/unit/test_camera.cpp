@@ -255,3 +255,41 @@ TEST(Camera, FocusDistanceDefaultsToLookAtDistance) {
 }
 
 }  // namespace
+
+// The renderer makes a block's camera rays eight at a time (AVX2 for a
+// pinhole): each must be the ray generateRay gives, bit for bit, whichever
+// lanes are active; inactive lanes are left as they were.
+TEST(Camera, BatchedRaysAreTheSingleRays) {
+    rt::CameraDescription oblique = axisCamera(640, 360, 50);
+    oblique.position = Vec3(1.5f, -2, 0.25f);
+    oblique.lookAt = Vec3(-0.3f, 0.7f, 4);
+    oblique.up = Vec3(0.1f, 1, 0.2f);
+    rt::CameraDescription lens = oblique;
+    lens.aperture = 0.3f;
+    std::mt19937 random(7);
+    std::uniform_real_distribution<float> unit(0, 1);
+    for (const rt::CameraDescription &d : {axisCamera(), oblique, lens}) {
+        rt::Camera cam(d);
+        for (int trial = 0; trial < 200; ++trial) {
+            uint32_t active = trial == 0 ? 0xFFu : uint32_t(random()) & 0xFFu;
+            Float px[8], py[8];
+            Vec2 lensPoints[8];
+            Ray rays[8];
+            for (int i = 0; i < 8; ++i) {
+                px[i] = unit(random) * Float(d.width);
+                py[i] = unit(random) * Float(d.height);
+                lensPoints[i] = Vec2(unit(random), unit(random));
+                rays[i] = Ray{Vec3(-7), Vec3(-7)};
+            }
+            cam.generateRays(px, py, lensPoints, active, rays);
+            for (int i = 0; i < 8; ++i) {
+                Ray expected = (active >> i) & 1 ? cam.generateRay(px[i], py[i], lensPoints[i])
+                                                 : Ray{Vec3(-7), Vec3(-7)};
+                for (int a = 0; a < 3; ++a) {
+                    ASSERT_EQ(rays[i].o[a], expected.o[a]) << "lane " << i << " axis " << a;
+                    ASSERT_EQ(rays[i].d[a], expected.d[a]) << "lane " << i << " axis " << a;
+                }
+            }
+        }
+    }
+}

@@ -209,7 +209,7 @@ TEST(ZSobolSampler, BatchesAndContextsMatchSingleDraws) {
         for (int i = 0; i < 500; ++i) {
             int x = (i * 37) % size.first, y = (i * 11) % size.second, s = (i * 7) % 1000;
             uint64_t key = sampler.sampleKey(x, y, s);
-            SampleContext context(sampler, key, 6, 0, uint64_t(s));
+            SampleContext context(sampler, key, {rt::pixelSeed(6, 0), uint64_t(s)});
             for (uint32_t draw = 0; draw < 300; ++draw) {
                 Vec2 expected = sampler.get2D(key, draw);
                 if (draw % 3 == 1) {

@@ -15,23 +15,29 @@ namespace rt {
 // of rays cast, for the summary line.
 class SampleContext {
 public:
+    // Stream `sample` of a pixel's seed, pixelSeed(seed, pixelIndex), hashed
+    // once per pixel by a renderer that takes many samples of it.
+    struct PixelStream {
+        uint64_t pixelSeed, sample;
+    };
+
     SampleContext() = default;
     // Stream `sample` of the pixel's seed pixelSeed(seed, pixelIndex),
     // seeded on first use: Phong with point lights never draws from it.
     // get1D / get2D draw from that stream too.
     SampleContext(uint64_t seed, uint64_t pixelIndex, uint64_t sample)
-        : seed_(seed), pixelIndex_(pixelIndex), sample_(sample) {}
+        : SampleContext(PixelStream{pixelSeed(seed, pixelIndex), sample}) {}
+    explicit SampleContext(PixelStream stream) : pixelSeed_(stream.pixelSeed), sample_(stream.sample) {}
     // get1D / get2D are the draws of the sample with key `sobolKey` of a
     // ZSobolSampler (which must outlive the context); rng() is still the
     // independent stream above.
-    SampleContext(const ZSobolSampler &sobol, uint64_t sobolKey, uint64_t seed, uint64_t pixelIndex,
-                  uint64_t sample)
-        : sobol_(&sobol), sobolKey_(sobolKey), seed_(seed), pixelIndex_(pixelIndex), sample_(sample) {}
+    SampleContext(const ZSobolSampler &sobol, uint64_t sobolKey, PixelStream stream)
+        : sobol_(&sobol), sobolKey_(sobolKey), pixelSeed_(stream.pixelSeed), sample_(stream.sample) {}
     explicit SampleContext(const Rng &rng) : rng_(rng), seeded_(true) {}
 
     Rng &rng() {
         if (!seeded_) {
-            rng_ = sampleRng(pixelSeed(seed_, pixelIndex_), sample_);
+            rng_ = sampleRng(pixelSeed_, sample_);
             seeded_ = true;
         }
         return rng_;
@@ -64,7 +70,7 @@ private:
     uint64_t sobolKey_ = 0;
     uint32_t draw_ = 0, batchEnd_ = 0;
     Float batch_[2 * ZSobolSampler::kBatch];
-    uint64_t seed_ = 0, pixelIndex_ = 0, sample_ = 0;
+    uint64_t pixelSeed_ = 0, sample_ = 0;
     Rng rng_;
     bool seeded_ = false;
 };

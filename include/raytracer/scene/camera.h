@@ -1,6 +1,8 @@
 // Look-at camera: pinhole, or thin lens when the aperture is positive.
 #pragma once
 
+#include <cstdint>
+
 #include "raytracer/core/ray.h"
 
 namespace rt {
@@ -26,6 +28,10 @@ public:
     // the image, (width, height) the bottom-right); `lens` in [0,1)^2 picks
     // the point on the lens (ignored by a pinhole).
     Ray generateRay(Float px, Float py, Vec2 lens = Vec2(Float(0.5), Float(0.5))) const;
+    // generateRay(px[i], py[i], lens[i]) into out[i] for each bit i of
+    // `active` (below 2^8): the same rays, bit for bit, a pinhole's eight
+    // directions computed together where the CPU has AVX2.
+    void generateRays(const Float *px, const Float *py, const Vec2 *lens, uint32_t active, Ray *out) const;
 
     int width() const { return width_; }
     int height() const { return height_; }
@@ -38,8 +44,9 @@ private:
     int width_ = 0, height_ = 0;
     Vec3 origin_, forward_, right_, up_;
     Float tanHalfFov_ = 1;
-    Float aspect_ = 1;
-    Float pixelToNdcX_ = 1, pixelToNdcY_ = 1;
+    // Film x (y) in pixels to the image-plane coordinate at distance 1:
+    // x * filmScaleX_ + filmOffsetX_.
+    Float filmScaleX_ = 1, filmOffsetX_ = 0, filmScaleY_ = 1, filmOffsetY_ = 0;
     Float lensRadius_ = 0;
     Float focusDistance_ = 1;
 };
