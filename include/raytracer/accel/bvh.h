@@ -95,18 +95,15 @@ public:
 private:
     static constexpr int kStackSize = (kBranching - 1) * kMaxTreeDepth + 1;
     // The per-ray constants of a batch, set up for the active rays only.
+    // The triangle tests' broadcast ray (PacketRay) is made where a leaf
+    // needs it.
     struct BatchRays {
-        NodeRay nodeRays[kRayBatch];
-        PacketRay packetRays[kRayBatch];
+        NodeRayBatch nodeRays;
         Float limit[kRayBatch];  // the box-test limit, tMax widened
-        BatchRays(const Ray *rays, const Float *tMax, uint32_t active) {
+        BatchRays(const Ray *rays, const Float *tMax, uint32_t active) : nodeRays(rays, active) {
             assert(active >> kRayBatch == 0);
             for (uint32_t m = active; m; m &= m - 1) {
                 int r = countTrailingZeros(m);
-                // In place: a NodeRay is 320 bytes (callgrind: fewer
-                // instructions than assigning a temporary).
-                ::new (&nodeRays[r]) NodeRay(rays[r]);
-                ::new (&packetRays[r]) PacketRay(rays[r]);
                 limit[r] = tMax[r] * kBoxWiden;
             }
         }
@@ -151,7 +148,7 @@ private:
     // ends when all are. limit[r] is ray r's box-test limit, which the leaf
     // may shrink.
     template <typename LeafFn>
-    void traverseBatch(const NodeRay *nodeRays, const Float *limit, uint32_t active, LeafFn &&leaf) const;
+    void traverseBatch(const NodeRayBatch &nodeRays, const Float *limit, uint32_t active, LeafFn &&leaf) const;
 
     std::vector<WideNode> nodes_;  // root at 0
     std::vector<TrianglePacket> packets_;
@@ -292,7 +289,7 @@ bool Bvh::occluded(const Ray &ray, Float tMax, OtherFn &&other, AcceptFn &&accep
 }
 
 template <typename LeafFn>
-void Bvh::traverseBatch(const NodeRay *nodeRays, const Float *limit, uint32_t active, LeafFn &&leaf) const {
+void Bvh::traverseBatch(const NodeRayBatch &nodeRays, const Float *limit, uint32_t active, LeafFn &&leaf) const {
     if (nodes_.empty() || active == 0) return;
     struct BatchEntry {
         NodeRef ref;
@@ -313,7 +310,7 @@ void Bvh::traverseBatch(const NodeRay *nodeRays, const Float *limit, uint32_t ac
             uint64_t matrix = 0;
             for (uint32_t m = rays; m; m &= m - 1) {
                 int r = countTrailingZeros(m);
-                matrix |= uint64_t(nodeRays[r].hits(node, limit[r], tNear[r])) << (8 * r);
+                matrix |= uint64_t(nodeRays.hits(r, node, limit[r], tNear[r])) << (8 * r);
             }
             // Row c now: the rays that enter child c.
             matrix = transposeBits8x8(matrix);
@@ -365,7 +362,7 @@ uint32_t Bvh::intersectBatch(const Ray *rays, const Float *tMax, uint32_t active
     }
     uint32_t found = 0;
     traverseBatch(batch.nodeRays, batch.limit, active, [&](NodeRef ref, int r) {
-        if (closerHitInLeaf(ref, rays[r], batch.packetRays[r], &closest[r], &hits[r], (found >> r) & 1u, other)) {
+        if (closerHitInLeaf(ref, rays[r], PacketRay(rays[r]), &closest[r], &hits[r], (found >> r) & 1u, other)) {
             found |= 1u << r;
             batch.limit[r] = closest[r] * kBoxWiden;
         }
@@ -384,8 +381,9 @@ uint32_t Bvh::occludedBatch(const Ray *rays, const Float *tMax, uint32_t active,
         if (isOtherLeaf(ref)) {
             for (uint32_t i = begin; i < end && !hit; ++i) hit = other(otherIds_[i], rays[r], tMax[r]);
         } else {
+            const PacketRay packetRay(rays[r]);
             for (uint32_t i = begin; i < end && !hit; ++i)
-                hit = occludesPacket(packets_[i], batch.packetRays[r], tMax[r], AcceptAll());
+                hit = occludesPacket(packets_[i], packetRay, tMax[r], AcceptAll());
         }
         if (hit) blocked |= 1u << r;
         return hit;
