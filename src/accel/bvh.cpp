@@ -197,4 +197,31 @@ void Bvh::build(const std::vector<TriangleGeometry> &triangles, const std::vecto
     assert(nodes_.size() == nodeCount && packets_.size() == packetCount);
 }
 
+bool Bvh::coneMissesAll(const double apex[3], const double (*normals)[3], int planes) const {
+    if (nodes_.empty()) return true;
+    NodeRef stack[kStackSize];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const WideNode &node = nodes_[stack[--top]];
+        for (int c = 0; c < kBranching; ++c) {
+            if (node.child[c] == kEmptyLeaf || !(node.bounds[0][c] <= node.bounds[1][c])) continue;
+            bool outside = false;
+            for (int i = 0; i < planes && !outside; ++i) {
+                // The box's corner farthest along the normal.
+                double reach = 0;
+                for (int a = 0; a < 3; ++a) {
+                    double corner = node.bounds[2 * a + (normals[i][a] > 0 ? 1 : 0)][c];
+                    reach += normals[i][a] * (corner - apex[a]);
+                }
+                outside = reach < 0;
+            }
+            if (outside) continue;
+            if (isLeaf(node.child[c])) return false;
+            stack[top++] = node.child[c];
+        }
+    }
+    return true;
+}
+
 }  // namespace rt

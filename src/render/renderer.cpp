@@ -19,7 +19,7 @@ using Tile = TileBounds;
 
 // Rays cast and NaN/Inf samples dropped, per worker.
 struct TileCounts {
-    uint64_t rays = 0, bad = 0;
+    uint64_t rays = 0, bad = 0, missedBlocks = 0;
 };
 
 // What a pixel has gathered so far. The odd-numbered samples are summed
@@ -74,6 +74,7 @@ public:
         if (kind == SamplerKind::ZSobol)
             sobol_ = std::make_unique<ZSobolSampler>(camera_.width(), camera_.height(), spp_, seed_);
         plainGrid_ = !sobol_ && !progressive_ && !thinLens_ && (spp_ == 1 || pattern_.isGrid());
+        cullMisses_ = options.cullMissingBlocks && !thinLens_ && integrator.missColor(scene, &missColor_);
     }
 
     bool adaptive() const { return noiseThreshold_ > 0; }
@@ -115,6 +116,32 @@ private:
             pixelHash[k] = hashPixels_ ? mix64(seed_ ^ mix64(pixelIndex + 1)) : 0;
             pixelSeeds[k] = pixelSeed(seed_, pixelIndex);
         }
+        auto accumulate = [&](int k, int s, const Color &value) {
+            if (isFinite(value)) {
+                accumulator[k]->sum += value;
+                if (s & 1) accumulator[k]->oddSum += value;
+            } else {
+                ++counts->bad;
+            }
+        };
+        if (cullMisses_ && active && blockMissesAll(x, y)) {
+            // Every camera ray of the block misses: each sample is the miss
+            // colour, as radianceBatch would give it.
+            for (int s = first; s < last; ++s)
+                for (uint32_t m = active; m; m &= m - 1) accumulate(countTrailingZeros(m), s, missColor_);
+            counts->rays += uint64_t(popCount(active)) * uint64_t(last - first);
+            ++counts->missedBlocks;
+        } else {
+            renderSamples(x, y, first, last, active, pixelHash, pixelSeeds, accumulate, counts);
+        }
+        for (uint32_t m = active; m; m &= m - 1) accumulator[countTrailingZeros(m)]->samples += last - first;
+    }
+
+    // Samples [first, last) of the block's active lanes through the
+    // integrator, each value to accumulate(lane, sample, value).
+    template <typename AccumulateFn>
+    void renderSamples(int x, int y, int first, int last, uint32_t active, const uint64_t *pixelHash,
+                       const uint64_t *pixelSeeds, AccumulateFn &accumulate, TileCounts *counts) const {
         for (int s = first; s < last; ++s) {
             // Only the active lanes are built (callgrind: zeroing whole
             // arrays was a tenth of a Phong sample's instructions).
@@ -142,15 +169,37 @@ private:
             for (uint32_t m = active; m; m &= m - 1) {
                 int k = countTrailingZeros(m);
                 counts->rays += contexts[k].rays;
-                if (isFinite(values[k])) {
-                    accumulator[k]->sum += values[k];
-                    if (s & 1) accumulator[k]->oddSum += values[k];
-                } else {
-                    ++counts->bad;
-                }
+                accumulate(k, s, values[k]);
             }
         }
-        for (uint32_t m = active; m; m &= m - 1) accumulator[countTrailingZeros(m)]->samples += last - first;
+    }
+
+    // Whether every camera ray of the 4x2 block at (x, y) is known to miss
+    // every primitive: the pyramid from the pinhole through the block's
+    // film rectangle, widened by a twentieth of a pixel on each side (far
+    // more than the rounding of a ray's direction), meets no leaf's box.
+    bool blockMissesAll(int x, int y) const {
+        constexpr double kMargin = 0.05;
+        const double x0 = x - kMargin, x1 = x + 4 + kMargin, y0 = y - kMargin, y1 = y + 2 + kMargin;
+        double corners[4][3], centre[3], normals[4][3];
+        camera_.filmDirection(x0, y0, corners[0]);
+        camera_.filmDirection(x1, y0, corners[1]);
+        camera_.filmDirection(x1, y1, corners[2]);
+        camera_.filmDirection(x0, y1, corners[3]);
+        camera_.filmDirection(x + 2, y + 1, centre);
+        for (int i = 0; i < 4; ++i) {
+            const double *a = corners[i], *b = corners[(i + 1) % 4];
+            double *n = normals[i];
+            n[0] = a[1] * b[2] - a[2] * b[1];
+            n[1] = a[2] * b[0] - a[0] * b[2];
+            n[2] = a[0] * b[1] - a[1] * b[0];
+            // Facing into the pyramid.
+            if (n[0] * centre[0] + n[1] * centre[1] + n[2] * centre[2] < 0)
+                for (int c = 0; c < 3; ++c) n[c] = -n[c];
+        }
+        const Vec3 &o = camera_.position();
+        const double apex[3] = {double(o.x), double(o.y), double(o.z)};
+        return scene_.bvh().coneMissesAll(apex, normals, 4);
     }
 
     // kRayBatch objects whose storage is left as it is: each lane is
@@ -245,6 +294,9 @@ private:
     bool progressive_;  // the number of samples a pixel takes is not known up front
     bool thinLens_, hashPixels_;
     bool plainGrid_;  // gridSamples() makes the camera samples
+    // Blocks whose camera rays all miss take missColor_ without tracing.
+    bool cullMisses_ = false;
+    Color missColor_;
 };
 
 // Runs work() on threadCount threads, the calling one among them. With
@@ -311,7 +363,7 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
 
     std::atomic<size_t> nextTile{0};
     std::atomic<size_t> tilesDone{0};
-    std::atomic<uint64_t> totalRays{0}, totalBad{0}, totalSamples{0};
+    std::atomic<uint64_t> totalRays{0}, totalBad{0}, totalSamples{0}, totalMissedBlocks{0};
     std::atomic<int> mostSamples{0};
     auto start = std::chrono::steady_clock::now();
     auto elapsed = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
@@ -341,8 +393,10 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
                 tilesDone.fetch_add(1, std::memory_order_release);
                 totalRays.fetch_add(tileCounts.rays, std::memory_order_relaxed);
                 counts.bad += tileCounts.bad;
+                counts.missedBlocks += tileCounts.missedBlocks;
             }
             totalBad.fetch_add(counts.bad, std::memory_order_relaxed);
+            totalMissedBlocks.fetch_add(counts.missedBlocks, std::memory_order_relaxed);
         };
         std::function<void()> report;
         if (options.progress) {
@@ -420,6 +474,7 @@ void renderTiles(const Scene &scene, const Integrator &integrator, const RenderO
     if (statistics) {
         statistics->rays = totalRays.load();
         statistics->badSamples = totalBad.load();
+        statistics->missedBlocks = totalMissedBlocks.load();
         statistics->threads = threadCount;
         statistics->seconds = elapsed();
         statistics->maxSamplesPerPixel = mostSamples.load();

@@ -104,6 +104,12 @@ void Camera::generateRays(const Float *px, const Float *py, const Vec2 *lens, ui
     }
 }
 
+void Camera::filmDirection(double px, double py, double d[3]) const {
+    double x = px * double(filmScaleX_) + double(filmOffsetX_);
+    double y = py * double(filmScaleY_) + double(filmOffsetY_);
+    for (int a = 0; a < 3; ++a) d[a] = double(forward_[a]) + double(right_[a]) * x + double(up_[a]) * y;
+}
+
 Ray Camera::generateRay(Float px, Float py, Vec2 lens) const {
     Float d[3];
     pinholeDirection(forward_, right_, up_, mulAdd(px, filmScaleX_, filmOffsetX_),

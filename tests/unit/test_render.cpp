@@ -264,6 +264,49 @@ TEST(RenderLoop, BatchedRaysMatchSingleRays) {
     }
 }
 
+// A pinhole's blocks whose camera rays provably all miss are not traced: the
+// image must be the one tracing every ray gives, bit for bit, and the blocks
+// must really be skipped where the scenes leave background.
+TEST(RenderLoop, SkippedMissingBlocksGiveTheSameImage) {
+    const std::string coursework = (fs::path("tests") / "references" / "coursework").string();
+    for (const std::string &name :
+         {coursework + "/simple_phong.json", coursework + "/binary_primitives.json",
+          std::string("TestSuite/mesh_tabletop.json"), std::string("TestSuite/mirror_chain.json"),
+          std::string("TestSuite/opacity_and_filter.json"), std::string("TestSuite/refraction_spheres.json"),
+          std::string("jsons/pt_materials.json")}) {
+        SCOPED_TRACE(name);
+        Scene scene = loadScene((kSourceDir / name).string());
+        auto integrator = makeIntegrator(scene);
+        const bool pathTraced = scene.settings.mode == RenderMode::PathTracing;
+        for (int samples : {1, 3, 4}) {
+            if (pathTraced && samples > 1) break;
+            SCOPED_TRACE(samples);
+            RenderOptions options;
+            options.samplesPerPixel = samples;
+            options.tileSize = 8 + samples;  // blocks cut by tile edges too
+            RenderStatistics culled, traced;
+            RgbImage fast = render(scene, *integrator, options, &culled);
+            options.cullMissingBlocks = false;
+            RgbImage slow = render(scene, *integrator, options, &traced);
+            ASSERT_EQ(fast.pixels.size(), slow.pixels.size());
+            size_t differing = 0;
+            for (size_t i = 0; i < fast.pixels.size(); ++i) differing += fast.pixels[i] != slow.pixels[i];
+            EXPECT_EQ(differing, 0u);
+            EXPECT_EQ(culled.rays, traced.rays);
+            EXPECT_EQ(traced.missedBlocks, 0u);
+            if (pathTraced) {
+                EXPECT_EQ(culled.missedBlocks, 0u);  // no single miss colour
+            } else if (name.find("simple_phong") != std::string::npos ||
+                       name.find("binary_primitives") != std::string::npos) {
+                // A third of these images, or more, is background (the
+                // others see their mirrors, or meshes, almost everywhere).
+                const uint64_t blocks = uint64_t(scene.camera.width() / 4) * uint64_t(scene.camera.height() / 2);
+                EXPECT_GT(culled.missedBlocks, blocks / 4);
+            }
+        }
+    }
+}
+
 // --- reference images ---------------------------------------------------------
 
 void expectMatchesReference(const fs::path &scenePath, const fs::path &referencePath) {

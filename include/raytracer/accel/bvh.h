@@ -92,6 +92,13 @@ public:
     template <typename OtherFn>
     uint32_t occludedBatch(const Ray *rays, const Float *tMax, uint32_t active, OtherFn &&other) const;
 
+    // Whether no leaf's box reaches into the convex cone of the points p
+    // with dot(normals[i], p - apex) >= 0 for each of the `planes` normals:
+    // then no ray from apex with its direction inside the cone hits
+    // anything. Conservative: a box is ruled out only when it lies wholly
+    // outside one of the planes.
+    bool coneMissesAll(const double apex[3], const double (*normals)[3], int planes) const;
+
 private:
     static constexpr int kStackSize = (kBranching - 1) * kMaxTreeDepth + 1;
     // The per-ray constants of a batch, set up for the active rays only.

@@ -85,6 +85,13 @@ public:
     // one by one; integrators override it to trace coherent rays together.
     virtual void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
                                Color *out) const;
+    // Whether every camera ray that hits nothing has one radiance, and
+    // which: the renderer then skips blocks whose rays provably all miss.
+    virtual bool missColor(const Scene &scene, Color *color) const {
+        (void)scene;
+        (void)color;
+        return false;
+    }
     // Whether the film applies exposure, tone mapping and gamma (binary
     // mode writes its colours as they are).
     virtual bool toneMapped() const { return true; }
@@ -96,6 +103,10 @@ public:
     Color radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const override;
     void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
                        Color *out) const override;
+    bool missColor(const Scene &, Color *color) const override {
+        *color = Color(0);
+        return true;
+    }
     bool toneMapped() const override { return false; }
 };
 
@@ -110,6 +121,10 @@ public:
     // one by one.
     void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
                        Color *out) const override;
+    bool missColor(const Scene &scene, Color *color) const override {
+        *color = scene.settings.background;
+        return true;
+    }
 
 private:
     // What shading a hit needs: the surface, its material, the viewer-facing

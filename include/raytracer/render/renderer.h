@@ -54,11 +54,16 @@ struct RenderOptions {
     // When set and true, workers take no new tile and drop the tile in hand:
     // an interrupted render's finished tiles are all whole.
     const std::atomic<bool> *cancel = nullptr;
+    // A pinhole's 4x2 pixel blocks whose camera rays provably all miss take
+    // the integrator's miss colour (Integrator::missColor) without tracing:
+    // the same image, bit for bit. Off only to test that.
+    bool cullMissingBlocks = true;
 };
 
 struct RenderStatistics {
     uint64_t rays = 0;
     uint64_t badSamples = 0;  // NaN or Inf samples dropped
+    uint64_t missedBlocks = 0;  // blocks whose camera rays were known to miss (cullMissingBlocks)
     int threads = 0;
     double seconds = 0;
     int maxSamplesPerPixel = 0;  // the most samples any pixel took

@@ -33,6 +33,11 @@ public:
     // directions computed together where the CPU has AVX2.
     void generateRays(const Float *px, const Float *py, const Vec2 *lens, uint32_t active, Ray *out) const;
 
+    // The pinhole's ray direction through film point (px, py), before
+    // normalisation, in double: the exact direction that generateRay rounds.
+    void filmDirection(double px, double py, double d[3]) const;
+    const Vec3 &position() const { return origin_; }
+
     int width() const { return width_; }
     int height() const { return height_; }
     const Vec3 &right() const { return right_; }
