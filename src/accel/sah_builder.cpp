@@ -164,9 +164,15 @@ public:
 private:
     void build(uint32_t node, size_t begin, size_t end, const Box4 &bounds, const Box4 &centroids, int depth) {
         uint32_t count = uint32_t(end - begin);
+        // Spheres and cylinders are tested one by one, each costing more
+        // than a packet of four triangles, while a box more in a wide node
+        // costs next to nothing: each gets a leaf of its own. (Sharing a leaf,
+        // every ray that entered the leaf's box tested all of them; on
+        // mirror_image, two spheres and a cylinder in one leaf.)
+        const bool onlyTriangles = !hasOthers(begin, end);
         float leafCost = blocks(count) * kIntersectionCost;
         // No split costs less than one node visit: no need to look for one.
-        if (count <= uint32_t(kMaxLeafSize) && leafCost <= kTraversalCost) {
+        if (onlyTriangles && count <= uint32_t(kMaxLeafSize) && leafCost <= kTraversalCost) {
             makeLeaf(node, begin, end, bounds, depth);
             return;
         }
@@ -175,7 +181,8 @@ private:
         if (!median && count > 1) split = findSplit(begin, end, centroids);
         float area = bounds.area();
         float splitCost = kTraversalCost + (area > 0 ? split.cost / area : 0) * kIntersectionCost;
-        if (count <= 1 || (count <= uint32_t(kMaxLeafSize) && (split.axis < 0 || leafCost <= splitCost))) {
+        if (count <= 1 ||
+            (onlyTriangles && count <= uint32_t(kMaxLeafSize) && (split.axis < 0 || leafCost <= splitCost))) {
             makeLeaf(node, begin, end, bounds, depth);
             return;
         }
@@ -298,6 +305,14 @@ private:
                              });
         }
         return mid;
+    }
+
+    // Whether the range holds any primitive that is not a triangle.
+    bool hasOthers(size_t begin, size_t end) const {
+        if (firstOther_ >= prims_.size()) return false;  // triangles only: nothing to look for
+        for (size_t i = begin; i < end; ++i)
+            if (prims_[i].item >= firstOther_) return true;
+        return false;
     }
 
     void boundsOf(size_t begin, size_t end, Box4 *bounds, Box4 *centroids) const {

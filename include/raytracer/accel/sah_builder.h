@@ -26,8 +26,9 @@ struct BinaryNode {
     uint32_t count;
 };
 
-// A leaf has at most this many primitives, except where every primitive
-// has the same centroid past the depth limit.
+// A leaf has at most this many triangles, except where every primitive has
+// the same centroid past the depth limit; a sphere or cylinder has a leaf of
+// its own.
 constexpr int kMaxLeafSize = 12;  // three packets
 // Leaves sit at depth kMaxTreeDepth at most, so the wide traversal's stack
 // needs (kBranching - 1) * kMaxTreeDepth entries.
