@@ -2,6 +2,7 @@
 
 #include <new>
 
+#include "raytracer/core/uninitialized.h"
 #include "raytracer/render/optics.h"
 
 namespace rt {
@@ -114,58 +115,128 @@ Color PhongIntegrator::trace(const Scene &scene, const Ray &ray, int depth, Samp
     return finish(scene, ray, s, direct, depth, context);
 }
 
+namespace {
+
+// The ambient, emitted and directly lit part of a hit's colour.
+inline Color localColor(const Scene &scene, const Material &m, const Color &albedo, const Color &direct) {
+    Color local = albedo * scene.settings.ambient * m.kd + m.emission;
+    local += direct;
+    return local;
+}
+
+// A mirror's colour: its own part and what it reflects.
+inline Color mirrorColor(const Color &local, const Color &reflected, Float reflectivity) {
+    return local * (1 - reflectivity) + reflected * reflectivity;
+}
+
+// The ray leaving hit point si in `direction`.
+inline Ray spawnRay(const SurfaceInteraction &si, const Vec3 &direction) {
+    return Ray{offsetRayOrigin(si.p, si.geometricNormal, direction), direction};
+}
+
+// Mirror bounces traced together, at most this deep (deeper ones go on one
+// ray at a time).
+constexpr int kMaxBatchedBounces = 16;
+
+}  // namespace
+
 void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active,
                                     SampleContext *contexts, Color *out) const {
     if (scene.hasTranslucent()) {
         Integrator::radianceBatch(scene, cameraRays, active, contexts, out);
         return;
     }
-    Hit hits[kRayBatch];
-    uint32_t hitMask = scene.intersectBatch(cameraRays, kUnlimitedBatch, active, hits);
-    // Built only for the rays that hit (a whole array would be zeroed first).
-    alignas(Shading) unsigned char shadingStorage[kRayBatch][sizeof(Shading)];
-    Shading *shading[kRayBatch];
-    Color direct[kRayBatch];
-    for (uint32_t m = active; m; m &= m - 1) {
-        int i = countTrailingZeros(m);
-        ++contexts[i].rays;
-        if (hitMask >> i & 1) {
-            shading[i] = ::new (shadingStorage[i]) Shading(shadingAt(scene, cameraRays[i], hits[i]));
-            direct[i] = Color(0);
-        } else {
-            out[i] = scene.settings.background;
+    // The rays of the block go on together while they meet plain mirrors:
+    // at depth d the lanes of `alive` trace rays[i]. A lane that meets
+    // anything else (or nothing) gets its colour there, value[d][i]; a mirror
+    // keeps its own part and reflectivity for the way back, where each level
+    // is folded into the one above as finish() does.
+    const int deepest = std::min(scene.settings.maxBounces, kMaxBatchedBounces);
+    UninitializedArray<Ray, kRayBatch> rays[2];
+    UninitializedArray<Color[kRayBatch], kMaxBatchedBounces + 1> value;
+    UninitializedArray<Color[kRayBatch], kMaxBatchedBounces> mirrorLocal;
+    Float reflectivity[kMaxBatchedBounces][kRayBatch];
+    uint32_t mirrors[kMaxBatchedBounces + 1] = {};
+    const Ray *current = cameraRays;
+    uint32_t alive = active;
+    int depth = 0;
+    for (;; ++depth) {
+        Hit hits[kRayBatch];
+        uint32_t hitMask = scene.intersectBatch(current, kUnlimitedBatch, alive, hits);
+        // Built only for the rays that hit (a whole array would be zeroed first).
+        UninitializedArray<Shading, kRayBatch> shading;
+        UninitializedArray<Color, kRayBatch> direct;
+        for (uint32_t m = alive; m; m &= m - 1) {
+            int i = countTrailingZeros(m);
+            ++contexts[i].rays;
+            if (hitMask >> i & 1) {
+                ::new (&shading[i]) Shading(shadingAt(scene, current[i], hits[i]));
+                direct[i] = Color(0);
+            } else {
+                value[depth][i] = scene.settings.background;
+            }
+        }
+        directLight(scene, shading.data(), hitMask, contexts, direct.data());
+        Ray *next = rays[depth & 1].data();
+        uint32_t continuing = 0;
+        for (uint32_t m = hitMask; m; m &= m - 1) {
+            int i = countTrailingZeros(m);
+            const Shading &s = shading[i];
+            const Material &material = *s.material;
+            if (depth < deepest && material.isReflective && !material.isRefractive && !(material.opacity < 1)) {
+                mirrorLocal[depth][i] = localColor(scene, material, s.albedo, direct[i]);
+                reflectivity[depth][i] = material.reflectivity;
+                next[i] = spawnRay(s.si, reflect(current[i].d, s.n));
+                continuing |= 1u << i;
+            } else {
+                value[depth][i] = finish(scene, current[i], s, direct[i], depth, contexts[i]);
+            }
+        }
+        mirrors[depth] = continuing;
+        if (!continuing) break;
+        current = next;
+        alive = continuing;
+    }
+    for (int d = depth - 1; d >= 0; --d) {
+        for (uint32_t m = mirrors[d]; m; m &= m - 1) {
+            int i = countTrailingZeros(m);
+            value[d][i] = mirrorColor(mirrorLocal[d][i], value[d + 1][i], reflectivity[d][i]);
         }
     }
+    for (uint32_t m = active; m; m &= m - 1) {
+        int i = countTrailingZeros(m);
+        out[i] = value[0][i];
+    }
+}
+
+void PhongIntegrator::directLight(const Scene &scene, const Shading *shading, uint32_t lanes,
+                                  SampleContext *contexts, Color *direct) const {
     // Light by light, in the order trace() takes them, so every sum is the same.
     for (const Light &light : scene.lights) {
         const auto *point = std::get_if<PointLight>(&light);
         if (!point) {
-            for (uint32_t m = hitMask; m; m &= m - 1) {
+            for (uint32_t m = lanes; m; m &= m - 1) {
                 int i = countTrailingZeros(m);
-                direct[i] += lightContribution(scene, *shading[i], light, contexts[i]);
+                direct[i] += lightContribution(scene, shading[i], light, contexts[i]);
             }
             continue;
         }
-        Ray shadows[kRayBatch];
+        UninitializedArray<Ray, kRayBatch> shadows;
         Float tMax[kRayBatch];
-        Color unshadowed[kRayBatch];
+        UninitializedArray<Color, kRayBatch> unshadowed;
         uint32_t queries = 0;
-        for (uint32_t m = hitMask; m; m &= m - 1) {
+        for (uint32_t m = lanes; m; m &= m - 1) {
             int i = countTrailingZeros(m);
-            if (shadowQuery(*shading[i], point->position, point->intensity, &shadows[i], &tMax[i], &unshadowed[i])) {
+            if (shadowQuery(shading[i], point->position, point->intensity, &shadows[i], &tMax[i], &unshadowed[i])) {
                 queries |= 1u << i;
                 ++contexts[i].rays;
             }
         }
-        uint32_t lit = queries & ~scene.occludedBatch(shadows, tMax, queries);
+        uint32_t lit = queries & ~scene.occludedBatch(shadows.data(), tMax, queries);
         for (uint32_t m = lit; m; m &= m - 1) {
             int i = countTrailingZeros(m);
             direct[i] += unshadowed[i];
         }
-    }
-    for (uint32_t m = hitMask; m; m &= m - 1) {
-        int i = countTrailingZeros(m);
-        out[i] = finish(scene, cameraRays[i], *shading[i], direct[i], 0, contexts[i]);
     }
 }
 
@@ -175,12 +246,8 @@ Color PhongIntegrator::finish(const Scene &scene, const Ray &ray, const Shading 
     const Material &m = *s.material;
     const Vec3 &view = s.view, &n = s.n;
     const int maxBounces = scene.settings.maxBounces;
-    Color local = s.albedo * scene.settings.ambient * m.kd + m.emission;
-    local += direct;
-
-    auto spawn = [&](const Vec3 &direction) {
-        return Ray{offsetRayOrigin(si.p, si.geometricNormal, direction), direction};
-    };
+    Color local = localColor(scene, m, s.albedo, direct);
+    auto spawn = [&](const Vec3 &direction) { return spawnRay(si, direction); };
     // A secondary ray of depth d is traced only while d <= nbounces.
     const bool canBounce = depth + 1 <= maxBounces;
 
@@ -203,7 +270,7 @@ Color PhongIntegrator::finish(const Scene &scene, const Ray &ray, const Shading 
     } else if (m.isReflective) {
         Color reflected(0);
         if (canBounce) reflected = trace(scene, spawn(reflect(ray.d, n)), depth + 1, context);
-        result = local * (1 - m.reflectivity) + reflected * m.reflectivity;
+        result = mirrorColor(local, reflected, m.reflectivity);
     } else {
         result = local;
     }

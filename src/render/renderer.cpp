@@ -6,9 +6,9 @@
 #include <mutex>
 #include <new>
 #include <thread>
-#include <type_traits>
 #include <vector>
 
+#include "raytracer/core/uninitialized.h"
 #include "raytracer/render/tonemap.h"
 
 namespace rt {
@@ -143,11 +143,10 @@ private:
     void renderSamples(int x, int y, int first, int last, uint32_t active, const uint64_t *pixelHash,
                        const uint64_t *pixelSeeds, AccumulateFn &accumulate, TileCounts *counts) const {
         for (int s = first; s < last; ++s) {
-            // Only the active lanes are built (callgrind: zeroing whole
-            // arrays was a tenth of a Phong sample's instructions).
-            Uninitialized<SampleContext> contexts;
-            Uninitialized<Ray> cameraRays;
-            Uninitialized<Color> values;
+            // Only the active lanes are built.
+            UninitializedArray<SampleContext, kRayBatch> contexts;
+            UninitializedArray<Ray, kRayBatch> cameraRays;
+            UninitializedArray<Color, kRayBatch> values;
             Float filmX[kRayBatch], filmY[kRayBatch];
             Vec2 lens[kRayBatch];
             if (plainGrid_) {
@@ -201,19 +200,6 @@ private:
         const double apex[3] = {double(o.x), double(o.y), double(o.z)};
         return scene_.bvh().coneMissesAll(apex, normals, 4);
     }
-
-    // kRayBatch objects whose storage is left as it is: each lane is
-    // constructed (or assigned, for trivial types) only when it is active.
-    template <typename T>
-    class Uninitialized {
-    public:
-        static_assert(std::is_trivially_destructible<T>::value, "lanes are never destroyed");
-        T *data() { return std::launder(reinterpret_cast<T *>(storage_)); }
-        T &operator[](int k) { return data()[k]; }
-
-    private:
-        alignas(T) unsigned char storage_[kRayBatch * sizeof(T)];
-    };
 
     // What cameraSample() gives a pinhole's grid-stratified samples (or
     // one sample per pixel), for all lanes at once: sample s lies in the

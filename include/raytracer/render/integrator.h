@@ -117,8 +117,8 @@ public:
     Color radiance(const Scene &scene, const Ray &cameraRay, SampleContext &context) const override;
     // Camera rays and then their shadow rays to each point light go through
     // the BVH together (unless the scene has translucent materials, whose
-    // shadows need transmittance()); reflected and refracted rays are traced
-    // one by one.
+    // shadows need transmittance()), and so do the rays plain mirrors
+    // reflect, bounce after bounce; refracted rays are traced one by one.
     void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
                        Color *out) const override;
     bool missColor(const Scene &scene, Color *color) const override {
@@ -143,6 +143,10 @@ private:
     // it would add nothing anyway: then no shadow ray is needed.
     static bool shadowQuery(const Shading &s, const Vec3 &lightPosition, const Color &intensity, Ray *shadow,
                             Float *tMax, Color *unshadowed);
+    // What every light adds at the hits of `lanes` (shading[i] for lane i)
+    // into direct[i]: the shadow rays to each point light traced together.
+    void directLight(const Scene &scene, const Shading *shading, uint32_t lanes, SampleContext *contexts,
+                     Color *direct) const;
     // One light's Blinn-Phong contribution, its shadow rays traced here.
     Color lightContribution(const Scene &scene, const Shading &s, const Light &light, SampleContext &context) const;
     // The ambient and emitted part plus `direct`, then mirror reflection,
