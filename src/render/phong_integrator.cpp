@@ -183,7 +183,10 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
             int i = countTrailingZeros(m);
             const Shading &s = shading[i];
             const Material &material = *s.material;
-            if (depth < deepest && material.isReflective && !material.isRefractive && !(material.opacity < 1)) {
+            const bool plain = !material.isRefractive && !(material.opacity < 1);
+            if (plain && !material.isReflective) {
+                value[depth][i] = localColor(scene, material, s.albedo, direct[i]);  // what finish() gives
+            } else if (plain && depth < deepest) {
                 mirrorLocal[depth][i] = localColor(scene, material, s.albedo, direct[i]);
                 reflectivity[depth][i] = material.reflectivity;
                 next[i] = spawnRay(s.si, reflect(current[i].d, s.n));

@@ -80,16 +80,23 @@ void Camera::generateRays(const Float *px, const Float *py, const Vec2 *lens, ui
 #ifdef RT_BVH_AVX2
     if (lensRadius_ <= 0 && active) {
         alignas(32) Float x[8], y[8], d[3][8];
-        for (int i = 0; i < 8; ++i) {
-            // Lanes outside `active` hold whatever is there; keep them finite.
-            bool on = (active >> i) & 1;
-            x[i] = on ? px[i] : 0;
-            y[i] = on ? py[i] : 0;
+        __m256 xv, yv;
+        if (active == 0xFFu) {
+            xv = _mm256_loadu_ps(px);
+            yv = _mm256_loadu_ps(py);
+        } else {
+            for (int i = 0; i < 8; ++i) {
+                // Lanes outside `active` hold whatever is there; keep them finite.
+                bool on = (active >> i) & 1;
+                x[i] = on ? px[i] : 0;
+                y[i] = on ? py[i] : 0;
+            }
+            xv = _mm256_load_ps(x);
+            yv = _mm256_load_ps(y);
         }
         __m256 dv[3];
-        pinholeDirection(forward_, right_, up_,
-                         mulAdd(_mm256_load_ps(x), splat<__m256>(filmScaleX_), splat<__m256>(filmOffsetX_)),
-                         mulAdd(_mm256_load_ps(y), splat<__m256>(filmScaleY_), splat<__m256>(filmOffsetY_)), dv);
+        pinholeDirection(forward_, right_, up_, mulAdd(xv, splat<__m256>(filmScaleX_), splat<__m256>(filmOffsetX_)),
+                         mulAdd(yv, splat<__m256>(filmScaleY_), splat<__m256>(filmOffsetY_)), dv);
         for (int a = 0; a < 3; ++a) _mm256_store_ps(d[a], dv[a]);
         for (uint32_t m = active; m; m &= m - 1) {
             int i = __builtin_ctz(m);
