@@ -75,6 +75,7 @@ public:
             sobol_ = std::make_unique<ZSobolSampler>(camera_.width(), camera_.height(), spp_, seed_);
         plainGrid_ = !sobol_ && !progressive_ && !thinLens_ && (spp_ == 1 || pattern_.isGrid());
         cullMisses_ = options.cullMissingBlocks && !thinLens_ && integrator.missColor(scene, &missColor_);
+        missFinite_ = isFinite(missColor_);
     }
 
     bool adaptive() const { return noiseThreshold_ > 0; }
@@ -126,10 +127,20 @@ private:
         };
         if (cullMisses_ && active && blockMissesAll(x, y)) {
             // Every camera ray of the block misses: each sample is the miss
-            // colour, as radianceBatch would give it.
-            for (int s = first; s < last; ++s)
-                for (uint32_t m = active; m; m &= m - 1) accumulate(countTrailingZeros(m), s, missColor_);
-            counts->rays += uint64_t(popCount(active)) * uint64_t(last - first);
+            // colour, as radianceBatch would give it, added one by one.
+            const uint64_t samples = uint64_t(popCount(active)) * uint64_t(last - first);
+            if (missFinite_) {
+                for (int s = first; s < last; ++s) {
+                    for (uint32_t m = active; m; m &= m - 1) {
+                        PixelAccumulator &p = *accumulator[countTrailingZeros(m)];
+                        p.sum += missColor_;
+                        if (s & 1) p.oddSum += missColor_;
+                    }
+                }
+            } else {
+                counts->bad += samples;
+            }
+            counts->rays += samples;
             ++counts->missedBlocks;
         } else {
             renderSamples(x, y, first, last, active, pixelHash, pixelSeeds, accumulate, counts);
@@ -281,7 +292,7 @@ private:
     bool thinLens_, hashPixels_;
     bool plainGrid_;  // gridSamples() makes the camera samples
     // Blocks whose camera rays all miss take missColor_ without tracing.
-    bool cullMisses_ = false;
+    bool cullMisses_ = false, missFinite_ = true;
     Color missColor_;
 };
 
