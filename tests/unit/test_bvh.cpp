@@ -292,17 +292,18 @@ TEST(BvhVsBruteForce, CoplanarGridWithSharedEdges) {
     EXPECT_GT(compareWithBruteForce(scene, randomRays(bounds, 25000, 3, 0)), 1500);
 }
 
-TEST(BvhVsBruteForce, MixedSpheresCylindersTriangles) {
+// Spheres, cylinders (one in five upright) and small triangles in [0, 4]^3.
+Scene mixedScene(int spheres, int cylinders, int triangles, unsigned seed) {
     Scene scene = sceneWithMaterial();
-    std::mt19937 rng(5);
+    std::mt19937 rng(seed);
     std::uniform_real_distribution<Float> unit(0, 1);
-    for (int i = 0; i < 150; ++i) {
+    for (int i = 0; i < spheres; ++i) {
         Sphere s;
         s.center = Vec3(unit(rng), unit(rng), unit(rng)) * Float(4);
         s.radius = Float(0.02) + Float(0.2) * unit(rng);
         scene.spheres.push_back(s);
     }
-    for (int i = 0; i < 100; ++i) {
+    for (int i = 0; i < cylinders; ++i) {
         Cylinder c;
         c.center = Vec3(unit(rng), unit(rng), unit(rng)) * Float(4);
         c.axis = normalize(Vec3(unit(rng) - Float(0.5), unit(rng) - Float(0.5), unit(rng) - Float(0.5)));
@@ -311,10 +312,15 @@ TEST(BvhVsBruteForce, MixedSpheresCylindersTriangles) {
         c.halfHeight = Float(0.05) + Float(0.3) * unit(rng);
         scene.cylinders.push_back(c);
     }
-    for (int i = 0; i < 1500; ++i) {
+    for (int i = 0; i < triangles; ++i) {
         TriangleGeometry g = randomTriangle(rng, Float(0.05));
         addTriangle(&scene, {g.v0 * Float(4), g.e1 * Float(4), g.e2 * Float(4)});
     }
+    return scene;
+}
+
+TEST(BvhVsBruteForce, MixedSpheresCylindersTriangles) {
+    Scene scene = mixedScene(150, 100, 1500, 5);
     addSphereMesh(&scene, Vec3(2, 2, 2), Float(0.7), 16, 32);
     scene.build();
     EXPECT_GT(compareWithBruteForce(scene, randomRays(sceneBounds(scene), 25000, 4)), 3000);
@@ -502,6 +508,61 @@ TEST(BvhVsBruteForce, OccludedWithFilter) {
         blocked += expected;
     }
     EXPECT_GT(blocked, 1000);
+}
+
+
+// Bvh::coneMissesAll, which lets the renderer skip a pinhole's blocks: when
+// it says a pyramid from an apex meets no leaf's box, no ray from the apex
+// inside the pyramid may hit anything. Random narrow and wide pyramids over
+// spheres, cylinders and triangles; both answers must occur.
+TEST(BvhCone, RuledOutPyramidsHoldNoHits) {
+    Scene scene = mixedScene(40, 20, 300, 21);
+    scene.build();
+    std::mt19937 rng(22);
+    std::uniform_real_distribution<Float> unit(0, 1);
+    int ruledOut = 0, kept = 0;
+    for (int trial = 0; trial < 400; ++trial) {
+        // Apex around the scene, a random axis and a square pyramid about it.
+        double apex[3], axis[3], u[3], v[3];
+        for (int a = 0; a < 3; ++a) apex[a] = -2 + 8 * double(unit(rng));
+        Vec3 w = normalize(Vec3(unit(rng) - Float(0.5), unit(rng) - Float(0.5), unit(rng) - Float(0.5)));
+        Vec3 side = normalize(cross(w, std::abs(w.x) < Float(0.9) ? Vec3(1, 0, 0) : Vec3(0, 1, 0)));
+        Vec3 up = cross(w, side);
+        double halfWidth = trial % 2 ? 0.002 : 0.2 * double(unit(rng));
+        for (int a = 0; a < 3; ++a) {
+            axis[a] = double(w[a]);
+            u[a] = double(side[a]) * halfWidth;
+            v[a] = double(up[a]) * halfWidth;
+        }
+        double corners[4][3], normals[4][3];
+        const int su[4] = {-1, 1, 1, -1}, sv[4] = {-1, -1, 1, 1};
+        for (int k = 0; k < 4; ++k)
+            for (int a = 0; a < 3; ++a) corners[k][a] = axis[a] + su[k] * u[a] + sv[k] * v[a];
+        for (int k = 0; k < 4; ++k) {
+            const double *p = corners[k], *q = corners[(k + 1) % 4];
+            double n[3] = {p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]};
+            double facing = n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2];
+            for (int a = 0; a < 3; ++a) normals[k][a] = facing < 0 ? -n[a] : n[a];
+        }
+        if (!scene.bvh().coneMissesAll(apex, normals, 4)) {
+            ++kept;
+            continue;
+        }
+        ++ruledOut;
+        // Rays through the pyramid, its edges included.
+        for (int r = 0; r < 300; ++r) {
+            double s = 2 * double(unit(rng)) - 1, t = 2 * double(unit(rng)) - 1;
+            if (r < 4) s = su[r], t = sv[r];
+            Vec3 d(Float(axis[0] + s * u[0] + t * v[0]), Float(axis[1] + s * u[1] + t * v[1]),
+                   Float(axis[2] + s * u[2] + t * v[2]));
+            Hit hit;
+            ASSERT_FALSE(scene.intersect(Ray{Vec3(Float(apex[0]), Float(apex[1]), Float(apex[2])), normalize(d)},
+                                         kInfinity, &hit))
+                << "trial " << trial << " ray " << r;
+        }
+    }
+    EXPECT_GT(ruledOut, 40);
+    EXPECT_GT(kept, 40);
 }
 
 }  // namespace
