@@ -147,7 +147,7 @@ void PhongIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, u
         return;
     }
     // The rays of the block go on together while they meet plain mirrors:
-    // at depth d the lanes of `alive` trace rays[i]. A lane that meets
+    // at depth d the lanes of `alive` trace current[i]. A lane that meets
     // anything else (or nothing) gets its colour there, value[d][i]; a mirror
     // keeps its own part and reflectivity for the way back, where each level
     // is folded into the one above as finish() does.
