@@ -73,7 +73,6 @@ public:
             kind = scene.settings.mode == RenderMode::PathTracing ? SamplerKind::ZSobol : SamplerKind::Stratified;
         if (kind == SamplerKind::ZSobol)
             sobol_ = std::make_unique<ZSobolSampler>(camera_.width(), camera_.height(), spp_, seed_);
-        plainGrid_ = !sobol_ && !progressive_ && !thinLens_ && (spp_ == 1 || pattern_.isGrid());
         cullMisses_ = options.cullMissingBlocks && !thinLens_ && integrator.missColor(scene, &missColor_);
         missFinite_ = isFinite(missColor_);
     }
@@ -117,14 +116,6 @@ private:
             pixelHash[k] = hashPixels_ ? mix64(seed_ ^ mix64(pixelIndex + 1)) : 0;
             pixelSeeds[k] = pixelSeed(seed_, pixelIndex);
         }
-        auto accumulate = [&](int k, int s, const Color &value) {
-            if (isFinite(value)) {
-                accumulator[k]->sum += value;
-                if (s & 1) accumulator[k]->oddSum += value;
-            } else {
-                ++counts->bad;
-            }
-        };
         if (cullMisses_ && active && blockMissesAll(x, y)) {
             // Every camera ray of the block misses: each sample is the miss
             // colour, as radianceBatch would give it, added one by one.
@@ -143,16 +134,16 @@ private:
             counts->rays += samples;
             ++counts->missedBlocks;
         } else {
-            renderSamples(x, y, first, last, active, pixelHash, pixelSeeds, accumulate, counts);
+            renderSamples(x, y, first, last, active, pixelHash, pixelSeeds, accumulator, counts);
         }
         for (uint32_t m = active; m; m &= m - 1) accumulator[countTrailingZeros(m)]->samples += last - first;
     }
 
     // Samples [first, last) of the block's active lanes through the
-    // integrator, each value to accumulate(lane, sample, value).
-    template <typename AccumulateFn>
+    // integrator, each into its lane's accumulator (NaN and Inf dropped and
+    // counted).
     void renderSamples(int x, int y, int first, int last, uint32_t active, const uint64_t *pixelHash,
-                       const uint64_t *pixelSeeds, AccumulateFn &accumulate, TileCounts *counts) const {
+                       const uint64_t *pixelSeeds, PixelAccumulator *const *accumulator, TileCounts *counts) const {
         for (int s = first; s < last; ++s) {
             // Only the active lanes are built.
             UninitializedArray<SampleContext, kRayBatch> contexts;
@@ -160,26 +151,26 @@ private:
             UninitializedArray<Color, kRayBatch> values;
             Float filmX[kRayBatch], filmY[kRayBatch];
             Vec2 lens[kRayBatch];
-            if (plainGrid_) {
-                gridSamples(x, y, s, active, pixelSeeds, contexts.data(), filmX, filmY);
-            } else {
-                for (uint32_t m = active; m; m &= m - 1) {
-                    int k = countTrailingZeros(m);
-                    int px = x + k % 4, py = y + k / 4;
-                    Vec2 offset(Float(0.5), Float(0.5));
-                    lens[k] = Vec2(Float(0.5), Float(0.5));
-                    cameraSample(px, py, s, {pixelSeeds[k], uint64_t(s)}, pixelHash[k], &contexts[k], &offset,
-                                 &lens[k]);
-                    filmX[k] = Float(px) + offset.x;
-                    filmY[k] = Float(py) + offset.y;
-                }
+            for (uint32_t m = active; m; m &= m - 1) {
+                int k = countTrailingZeros(m);
+                int px = x + k % 4, py = y + k / 4;
+                Vec2 offset(Float(0.5), Float(0.5));
+                lens[k] = Vec2(Float(0.5), Float(0.5));
+                cameraSample(px, py, s, {pixelSeeds[k], uint64_t(s)}, pixelHash[k], &contexts[k], &offset, &lens[k]);
+                filmX[k] = Float(px) + offset.x;
+                filmY[k] = Float(py) + offset.y;
             }
             camera_.generateRays(filmX, filmY, lens, active, cameraRays.data());
             integrator_.radianceBatch(scene_, cameraRays.data(), active, contexts.data(), values.data());
             for (uint32_t m = active; m; m &= m - 1) {
                 int k = countTrailingZeros(m);
                 counts->rays += contexts[k].rays;
-                accumulate(k, s, values[k]);
+                if (isFinite(values[k])) {
+                    accumulator[k]->sum += values[k];
+                    if (s & 1) accumulator[k]->oddSum += values[k];
+                } else {
+                    ++counts->bad;
+                }
             }
         }
     }
@@ -212,34 +203,6 @@ private:
         return scene_.bvh().coneMissesAll(apex, normals, 4);
     }
 
-    // What cameraSample() gives a pinhole's grid-stratified samples (or
-    // one sample per pixel), for all lanes at once: sample s lies in the
-    // same cell of every pixel, and each lane draws its jitter from its own
-    // stream, which its context then goes on with.
-    void gridSamples(int x, int y, int s, uint32_t active, const uint64_t *pixelSeeds, SampleContext *contexts,
-                     Float *filmX, Float *filmY) const {
-        if (!pattern_.isGrid()) {
-            for (uint32_t m = active; m; m &= m - 1) {
-                int k = countTrailingZeros(m);
-                ::new (&contexts[k]) SampleContext(SampleContext::PixelStream{pixelSeeds[k], uint64_t(s)});
-                filmX[k] = Float(x + k % 4) + Float(0.5);
-                filmY[k] = Float(y + k / 4) + Float(0.5);
-            }
-            return;
-        }
-        Float column, row;
-        pattern_.gridCell(s, &column, &row);
-        const Float inverse = pattern_.inverseGridSize();
-        for (uint32_t m = active; m; m &= m - 1) {
-            int k = countTrailingZeros(m);
-            Rng rng = sampleRng(pixelSeeds[k], uint64_t(s));
-            Float jx = rng.uniform(), jy = rng.uniform();
-            ::new (&contexts[k]) SampleContext(rng);
-            filmX[k] = Float(x + k % 4) + (column + jx) * inverse;
-            filmY[k] = Float(y + k / 4) + (row + jy) * inverse;
-        }
-    }
-
     // The sample's context, built in *context, and where in the pixel and
     // on the lens its camera ray starts. One sample in all goes through the
     // pixel centre.
@@ -252,9 +215,16 @@ private:
             if (thinLens_) *lens = context->get2D();
             return;
         }
-        ::new (context) SampleContext(stream);
-        if (progressive_) *offset = PixelSamplePattern::progressivePosition(s, pixelHash);
-        else if (spp_ > 1) *offset = pattern_.position(s, pixelHash, context->rng());
+        if (progressive_ || spp_ == 1) {
+            ::new (context) SampleContext(stream);  // seeded only if drawn from
+            if (progressive_) *offset = PixelSamplePattern::progressivePosition(s, pixelHash);
+        } else {
+            // The jitter is the stream's first draws; the context goes on
+            // with the stream from there.
+            Rng rng = sampleRng(stream.pixelSeed, stream.sample);
+            *offset = pattern_.position(s, pixelHash, rng);
+            ::new (context) SampleContext(rng);
+        }
         // A pinhole has no lens to sample (and its streams stay shorter).
         if (thinLens_) *lens = Vec2(context->rng().uniform(), context->rng().uniform());
     }
@@ -290,7 +260,6 @@ private:
     std::unique_ptr<ZSobolSampler> sobol_;
     bool progressive_;  // the number of samples a pixel takes is not known up front
     bool thinLens_, hashPixels_;
-    bool plainGrid_;  // gridSamples() makes the camera samples
     // Blocks whose camera rays all miss take missColor_ without tracing.
     bool cullMisses_ = false, missFinite_ = true;
     Color missColor_;

@@ -33,8 +33,10 @@ Vec2 PixelSamplePattern::position(int index, uint64_t pixelHash, Rng &rng) const
     if (count <= 1) return {Float(0.5), Float(0.5)};
     if (gridSize_) {
         Float jx = rng.uniform(), jy = rng.uniform();
-        Float column, row;
-        gridCell(index, &column, &row);
+        // Row and column without an integer division (index < 2^20, so the
+        // float quotient never rounds across an integer).
+        Float row = std::floor((Float(index) + Float(0.5)) * inverseGridSize_);
+        Float column = Float(index) - row * Float(gridSize_);
         return {(column + jx) * inverseGridSize_, (row + jy) * inverseGridSize_};
     }
     Float shift = Float(pixelHash >> 40) * Float(0x1p-24);

@@ -99,14 +99,14 @@ void Camera::generateRays(const Float *px, const Float *py, const Vec2 *lens, ui
                          mulAdd(yv, splat<__m256>(filmScaleY_), splat<__m256>(filmOffsetY_)), dv);
         for (int a = 0; a < 3; ++a) _mm256_store_ps(d[a], dv[a]);
         for (uint32_t m = active; m; m &= m - 1) {
-            int i = __builtin_ctz(m);
+            int i = countTrailingZeros(m);
             out[i] = {origin_, Vec3(d[0][i], d[1][i], d[2][i])};
         }
         return;
     }
 #endif
     for (uint32_t m = active; m; m &= m - 1) {
-        int i = __builtin_ctz(m);
+        int i = countTrailingZeros(m);
         out[i] = generateRay(px[i], py[i], lens[i]);
     }
 }

@@ -65,17 +65,6 @@ public:
     // part of the pixel: the 2D Sobol sequence, each prefix of 2^k points
     // stratified, shifted per pixel (a Cranley-Patterson rotation).
     static Vec2 progressivePosition(int index, uint64_t pixelHash);
-    // Whether the samples form a jittered n x n grid (n > 1). Then sample
-    // `index` lies in the cell at (column, row): position() is
-    // ((column + jx) / n, (row + jy) / n), jx and then jy drawn from rng.
-    bool isGrid() const { return count_ > 1 && gridSize_ > 0; }
-    void gridCell(int index, Float *column, Float *row) const {
-        // Row and column without an integer division (index < 2^20, so the
-        // float quotient never rounds across an integer).
-        *row = std::floor((Float(index) + Float(0.5)) * inverseGridSize_);
-        *column = Float(index) - *row * Float(gridSize_);
-    }
-    Float inverseGridSize() const { return inverseGridSize_; }
     // Whether position() reads pixelHash (only the rotated sequence does).
     bool usesPixelHash() const { return count_ > 1 && gridSize_ == 0; }
 
