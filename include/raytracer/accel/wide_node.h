@@ -83,6 +83,18 @@ inline uint32_t slabHits(const WideNode &node, const int *nearRow, const int *fa
 }
 #endif
 
+// One axis of a ray's slab-test constants: 1/d, 1/d widened for the far
+// plane, and the rows of the near and far planes in WideNode::bounds.
+struct SlabAxis {
+    Float inv, invFar;
+    int nearRow, farRow;
+    SlabAxis(Float d, int axis) : inv(Float(1) / d), invFar(inv * kBoxWiden) {
+        bool negative = std::signbit(inv);
+        nearRow = 2 * axis + (negative ? 1 : 0);
+        farRow = 2 * axis + (negative ? 0 : 1);
+    }
+};
+
 // The slab test's per-ray constants, for all eight children at once.
 struct NodeRay {
     int nearRow[3], farRow[3];
@@ -95,19 +107,17 @@ struct NodeRay {
     NodeRay() = default;
     explicit NodeRay(const Ray &ray) {
         for (int a = 0; a < 3; ++a) {
-            Float inv = Float(1) / ray.d[a];
-            Float invFar = inv * kBoxWiden;
-            bool negative = std::signbit(inv);
-            nearRow[a] = 2 * a + (negative ? 1 : 0);
-            farRow[a] = 2 * a + (negative ? 0 : 1);
+            const SlabAxis axis(ray.d[a], a);
+            nearRow[a] = axis.nearRow;
+            farRow[a] = axis.farRow;
 #ifdef RT_BVH_AVX2
             o[a] = _mm256_set1_ps(ray.o[a]);
-            invD[a] = _mm256_set1_ps(inv);
-            invDFar[a] = _mm256_set1_ps(invFar);
+            invD[a] = _mm256_set1_ps(axis.inv);
+            invDFar[a] = _mm256_set1_ps(axis.invFar);
 #else
             o[a] = ray.o[a];
-            invD[a] = inv;
-            invDFar[a] = invFar;
+            invD[a] = axis.inv;
+            invDFar[a] = axis.invFar;
 #endif
         }
     }
@@ -153,13 +163,12 @@ struct NodeRayBatch {
         for (uint32_t m = active; m; m &= m - 1) {
             int r = countTrailingZeros(m);
             for (int a = 0; a < 3; ++a) {
-                Float inv = Float(1) / rays[r].d[a];
-                bool negative = std::signbit(inv);
+                const SlabAxis axis(rays[r].d[a], a);
                 o[a][r] = rays[r].o[a];
-                invD[a][r] = inv;
-                invDFar[a][r] = inv * kBoxWiden;
-                nearRow[a][r] = 2 * a + (negative ? 1 : 0);
-                farRow[a][r] = 2 * a + (negative ? 0 : 1);
+                invD[a][r] = axis.inv;
+                invDFar[a][r] = axis.invFar;
+                nearRow[a][r] = axis.nearRow;
+                farRow[a][r] = axis.farRow;
             }
         }
 #endif
@@ -167,6 +176,8 @@ struct NodeRayBatch {
 
     // NodeRay(rays[r]).hits(node, limit, tNear).
     uint32_t hits(int r, const WideNode &node, Float limit, Float *tNear) const {
+        const int near[3] = {nearRow[0][r], nearRow[1][r], nearRow[2][r]};
+        const int far[3] = {farRow[0][r], farRow[1][r], farRow[2][r]};
 #ifdef RT_BVH_AVX2
         const __m256 origin[3] = {_mm256_broadcast_ss(&o[0][r]), _mm256_broadcast_ss(&o[1][r]),
                                   _mm256_broadcast_ss(&o[2][r])};
@@ -174,15 +185,11 @@ struct NodeRayBatch {
                                _mm256_broadcast_ss(&invD[2][r])};
         const __m256 invFar[3] = {_mm256_broadcast_ss(&invDFar[0][r]), _mm256_broadcast_ss(&invDFar[1][r]),
                                   _mm256_broadcast_ss(&invDFar[2][r])};
-        const int near[3] = {nearRow[0][r], nearRow[1][r], nearRow[2][r]};
-        const int far[3] = {farRow[0][r], farRow[1][r], farRow[2][r]};
         return slabHits(node, near, far, origin, inv, invFar, limit, tNear);
 #else
         const Float origin[3] = {o[0][r], o[1][r], o[2][r]};
         const Float inv[3] = {invD[0][r], invD[1][r], invD[2][r]};
         const Float invFar[3] = {invDFar[0][r], invDFar[1][r], invDFar[2][r]};
-        const int near[3] = {nearRow[0][r], nearRow[1][r], nearRow[2][r]};
-        const int far[3] = {farRow[0][r], farRow[1][r], farRow[2][r]};
         return slabHits(node, near, far, origin, inv, invFar, limit, tNear);
 #endif
     }
