@@ -191,6 +191,10 @@ LightBvh::LightBvh(const std::vector<LightBounds> &lights) {
         single_ = true;
         return;
     }
+    if (lights.size() <= size_t(kFlatLights)) {
+        buildFlat(lights);
+        return;
+    }
     std::vector<uint32_t> ids(lights.size());
     for (size_t i = 0; i < ids.size(); ++i) ids[i] = uint32_t(i);
     std::vector<BuildNode> binary;
@@ -198,6 +202,25 @@ LightBvh::LightBvh(const std::vector<LightBounds> &lights) {
     buildBinary(lights, ids, 0, ids.size(), 0, binary);
     nodes_.reserve(lights.size() / (kWidth - 1) + 1);
     collapse(binary, 0, kNone, 1);
+}
+
+void LightBvh::buildFlat(const std::vector<LightBounds> &lights) {
+    flat_ = true;
+    depth_ = 1;
+    LightBounds none;  // a point at the origin with no power
+    none.bounds.extend(Vec3(0));
+    nodes_.resize((lights.size() + kWidth - 1) / kWidth);
+    for (size_t i = 0; i < nodes_.size() * kWidth; ++i) {
+        Node &node = nodes_[i / kWidth];
+        int lane = int(i % kWidth);
+        if (i < lights.size()) {
+            node.set(lane, lights[i], uint32_t(i) | kLeaf);
+            node.count = lane + 1;
+            place_[i] = uint32_t(i);
+        } else {
+            node.set(lane, none, kNone);
+        }
+    }
 }
 
 // A node of up to kWidth children: the binary node's two, each interior one
@@ -342,12 +365,75 @@ void LightBvh::importances(const Node &node, const Vec3 &p, const Vec3 &n, Float
 #endif
 }
 
-double LightBvh::choiceProbability(const Node &node, const Vec3 &p, const Vec3 &n, int lane) {
-    alignas(32) Float importance[kWidth];
+// Each lane's importance and the running sums of them, in float and in one
+// fixed order, so that sample() and choiceProbability() agree exactly.
+void LightBvh::runningSums(const Node &node, const Vec3 &p, const Vec3 &n, Float *importance, Float *sums) {
     importances(node, p, n, importance);
+#ifdef RT_BVH_AVX2
+    __m256 x = _mm256_load_ps(importance);
+    // Within each half: x + (x one lane up) + (two lanes up).
+    x = _mm256_add_ps(x, _mm256_castsi256_ps(_mm256_slli_si256(_mm256_castps_si256(x), 4)));
+    x = _mm256_add_ps(x, _mm256_castsi256_ps(_mm256_slli_si256(_mm256_castps_si256(x), 8)));
+    // Then the low half's total into the high half.
+    __m256 lowTotal = _mm256_permute2f128_ps(_mm256_permute_ps(x, _MM_SHUFFLE(3, 3, 3, 3)),
+                                             _mm256_permute_ps(x, _MM_SHUFFLE(3, 3, 3, 3)), 0x08);
+    _mm256_store_ps(sums, _mm256_add_ps(x, lowTotal));
+#else
+    for (int k = 0; k < 4; ++k) sums[k] = k == 0 ? importance[0] : sums[k - 1] + importance[k];
+    for (int k = 4; k < kWidth; ++k) sums[k] = k == 4 ? importance[4] : sums[k - 1] + importance[k];
+    for (int k = 4; k < kWidth; ++k) sums[k] += sums[3];
+#endif
+}
+
+double LightBvh::choiceProbability(const Node &node, const Vec3 &p, const Vec3 &n, int lane) {
+    alignas(32) Float importance[kWidth], sums[kWidth];
+    runningSums(node, p, n, importance, sums);
+    Float total = sums[kWidth - 1];
+    return total > 0 ? double(importance[lane]) / double(total) : 0;
+}
+
+double LightBvh::flatImportances(const Vec3 &p, const Vec3 &n, Float *importance, Float *sums) const {
+    // The nodes are independent: their long chains of arithmetic overlap.
+    for (size_t k = 0; k < nodes_.size(); ++k)
+        runningSums(nodes_[k], p, n, importance + k * kWidth, sums + k * kWidth);
     double total = 0;
-    for (int k = 0; k < node.count; ++k) total += double(importance[k]);
-    return total > 0 ? double(importance[lane]) / total : 0;
+    for (size_t k = 0; k < nodes_.size(); ++k) total += double(sums[k * kWidth + kWidth - 1]);
+    return total;
+}
+
+bool LightBvh::sampleFlat(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *light, Float *pmf) const {
+    alignas(32) Float importance[kFlatLights], sums[kFlatLights];
+    double total = flatImportances(p, n, importance, sums);
+    if (!(total > 0)) return false;
+    // The node whose share of the total holds u * total, then the lane in
+    // it, as sample() picks a lane; rounded past the end, the last light
+    // that can be chosen.
+    double target = double(uLight) * total, before = 0;
+    int chosen = -1;
+    for (size_t k = 0; k < nodes_.size(); ++k) {
+        double nodeTotal = double(sums[k * kWidth + kWidth - 1]);
+        if (target < before + nodeTotal) {
+            const Float *nodeSums = sums + k * kWidth;
+            Float within = Float(target - before);
+            uint32_t passed = 0;
+#ifdef RT_BVH_AVX2
+            passed = uint32_t(
+                _mm256_movemask_ps(_mm256_cmp_ps(_mm256_set1_ps(within), _mm256_load_ps(nodeSums), _CMP_LT_OQ)));
+#else
+            for (int lane = 0; lane < kWidth; ++lane) passed |= uint32_t(within < nodeSums[lane]) << lane;
+#endif
+            if (passed) chosen = int(k) * kWidth + countTrailingZeros(passed);
+            break;
+        }
+        before += nodeTotal;
+    }
+    if (chosen < 0) {
+        for (chosen = int(nodes_.size()) * kWidth - 1; !(importance[chosen] > 0); --chosen) {
+        }
+    }
+    *light = uint32_t(chosen);
+    *pmf = Float(double(importance[chosen]) / total);
+    return true;
 }
 
 bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *light, Float *pmf) const {
@@ -359,36 +445,38 @@ bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *ligh
         return true;
     }
     if (nodes_.empty()) return false;
+    if (flat_) return sampleFlat(p, n, uLight, light, pmf);
     // The remapped u runs in double: a deep tree spends many of its bits.
     double u = double(uLight);
     double probability = 1;
     uint32_t i = 0;
     for (;;) {
         const Node &node = nodes_[i];
-        alignas(32) Float importance[kWidth];
-        importances(node, p, n, importance);
-        // The same sum, in the same order, as choiceProbability().
-        double total = 0;
-        for (int k = 0; k < node.count; ++k) total += double(importance[k]);
+        alignas(32) Float importance[kWidth], sums[kWidth];
+        runningSums(node, p, n, importance, sums);
+        Float total = sums[kWidth - 1];
         if (!(total > 0)) return false;
-        double target = u * total, before = 0;
-        int lane = -1;
-        for (int k = 0; k < node.count; ++k) {
-            double after = before + double(importance[k]);
-            if (target < after) {
-                lane = k;
-                break;
+        // The first lane whose running sum passes u * total; a lane of
+        // importance 0 never does. Rounded up to the total, the last lane
+        // that can be chosen.
+        double target = u * double(total);
+        uint32_t passed = 0;
+#ifdef RT_BVH_AVX2
+        passed = uint32_t(_mm256_movemask_ps(
+            _mm256_cmp_ps(_mm256_set1_ps(Float(target)), _mm256_load_ps(sums), _CMP_LT_OQ)));
+#else
+        for (int k = 0; k < kWidth; ++k) passed |= uint32_t(Float(target) < sums[k]) << k;
+#endif
+        int lane;
+        if (passed) {
+            lane = countTrailingZeros(passed);
+        } else {
+            for (lane = kWidth - 1; !(importance[lane] > 0); --lane) {
             }
-            before = after;
-        }
-        if (lane < 0) {
-            // u * total rounded up to total: the last lane that can be chosen.
-            for (lane = node.count - 1; !(importance[lane] > 0); --lane) {
-            }
-            before = total - double(importance[lane]);
         }
         double chosen = double(importance[lane]);
-        probability *= chosen / total;
+        double before = lane > 0 ? double(sums[lane - 1]) : 0.0;
+        probability *= chosen / double(total);
         u = std::min(std::max(target - before, 0.0) / chosen, 0x1.fffffffffffffp-1);
         uint32_t child = node.child[lane];
         if (child & kLeaf) {
@@ -403,6 +491,11 @@ bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *ligh
 Float LightBvh::pmf(const Vec3 &p, const Vec3 &n, uint32_t light) const {
     if (light >= place_.size()) return 0;
     if (single_) return 1;
+    if (flat_) {
+        alignas(32) Float importance[kFlatLights], sums[kFlatLights];
+        double total = flatImportances(p, n, importance, sums);
+        return total > 0 ? Float(double(importance[light]) / total) : 0;
+    }
     // The places from the light up to the root, then their probabilities
     // multiplied from the root down, in sample()'s order.
     uint32_t places[kMaxDepth];

@@ -264,9 +264,14 @@ std::vector<LightBounds> randomLights(int count, unsigned seed) {
     return lights;
 }
 
-TEST(LightBvh, ChoiceProbabilitiesSumToOneAndMatchSampling) {
-    std::vector<LightBounds> lights = randomLights(300, 5);
+// 300 lights make a tree of several levels; 20 are few enough to be
+// weighed one by one (LightBvh::kFlatLights), where no walk can end early.
+class LightBvhChoice : public ::testing::TestWithParam<int> {};
+
+TEST_P(LightBvhChoice, ProbabilitiesSumToOneAndMatchSampling) {
+    std::vector<LightBounds> lights = randomLights(GetParam(), 5);
     LightBvh bvh(lights);
+    EXPECT_EQ(bvh.depth() == 1, GetParam() <= 32);
     std::mt19937 rng(9);
     std::uniform_real_distribution<float> u(-1, 1);
     for (int trial = 0; trial < 6; ++trial) {
@@ -298,8 +303,13 @@ TEST(LightBvh, ChoiceProbabilitiesSumToOneAndMatchSampling) {
         for (uint32_t i = 0; i < lights.size(); ++i)
             EXPECT_NEAR(counts[i], pmf[i] * draws, 2 + 1e-3 * draws * pmf[i]) << "light " << i;
         EXPECT_NEAR(failures, (1 - sum) * draws, 2 + 1e-3 * draws);
+        if (bvh.depth() == 1) {
+            EXPECT_NEAR(sum, 1, 1e-5) << "trial " << trial;
+        }
     }
 }
+
+INSTANTIATE_TEST_SUITE_P(LightBvh, LightBvhChoice, ::testing::Values(20, 300));
 
 TEST(LightBvh, NeverZeroForALightThatCanReachThePoint) {
     // One-sided lights facing every way; from points in front of each,

@@ -64,6 +64,11 @@ private:
         int count = 0;
         void set(int lane, const LightBounds &bounds, uint32_t child);
     };
+    // Up to this many lights are not grouped: each is weighed by its own
+    // importance at every shading point, in nodes of kWidth side by side.
+    // That is both exact and, for so few, faster than a walk down two
+    // levels, each of which waits for the one above.
+    static constexpr int kFlatLights = 32;
     static constexpr uint32_t kLeaf = 0x80000000u;
     static constexpr uint32_t kNone = 0xffffffffu;
     // The longest walk: median splits past kMedianSplitDepth bound it.
@@ -72,8 +77,15 @@ private:
     // The importance of each lane of `node` at p (Conty Estevez and Kulla
     // 2018, section 4.1); unused lanes give 0.
     static void importances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
+    // The importances and their running sums (sums[kWidth - 1] the total).
+    static void runningSums(const Node &node, const Vec3 &p, const Vec3 &n, Float *importance, Float *sums);
     // The probability of taking `lane` at `node`: its share of the sum.
     static double choiceProbability(const Node &node, const Vec3 &p, const Vec3 &n, int lane);
+
+    void buildFlat(const std::vector<LightBounds> &lights);
+    // Every light's importance and the running sums per node; the total.
+    double flatImportances(const Vec3 &p, const Vec3 &n, Float *importance, Float *sums) const;
+    bool sampleFlat(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *light, Float *pmf) const;
 
     struct BuildNode;
     static uint32_t buildBinary(const std::vector<LightBounds> &lights, std::vector<uint32_t> &ids, size_t begin,
@@ -84,6 +96,7 @@ private:
     // Per light: node * kWidth + lane where it is a child.
     std::vector<uint32_t> place_;
     bool single_ = false;  // one light: it is always chosen
+    bool flat_ = false;    // at most kFlatLights: no hierarchy (buildFlat)
     int depth_ = 0;
 };
 
