@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The exact commands that made the Mitsuba 3 references of our own scenes in
-# pathtracing/ (emissive_spheres, many_lights, rough_glass,
+# pathtracing/ (emissive_spheres, many_lights, lamp_room, rough_glass,
 # rough_glass_furnace) and their manifest.json entries. Not run by the tests.
 #
-#   bash tests/references/make_references.sh [SCENE...]     (default: all four)
+#   bash tests/references/make_references.sh [SCENE...]     (default: all five)
 #
 # Needs Mitsuba 3.9.1 (`pip install mitsuba==3.9.1 numpy Pillow`), the LLVM
 # shared library for the llvm_ad_rgb variant (Debian 12: `apt-get install
@@ -31,6 +31,7 @@ ref_spp() {  # the reference's paths per pixel: each at most ~8 minutes on 2 sha
     case $1 in
         emissive_spheres) echo 8192 ;;
         many_lights) echo 8192 ;;
+        lamp_room) echo 8192 ;;
         rough_glass) echo 8192 ;;
         rough_glass_furnace) echo 16384 ;;
         *) echo "make_references: unknown scene $1" >&2; return 1 ;;
@@ -45,7 +46,7 @@ mitsuba() {  # scene spp seed sampler out [extra to_mitsuba options]
 }
 
 scenes=("$@")
-[ ${#scenes[@]} -gt 0 ] || scenes=(emissive_spheres many_lights rough_glass rough_glass_furnace)
+[ ${#scenes[@]} -gt 0 ] || scenes=(emissive_spheres many_lights lamp_room rough_glass rough_glass_furnace)
 for scene in "${scenes[@]}"; do
     spp=$(ref_spp "$scene")
     start=$(date +%s)

@@ -57,9 +57,12 @@ INSTANTIATE_TEST_SUITE_P(PathTracing, MitsubaReference,
 
 // Our own reference scenes (tests/references/make_scenes.py): a room lit
 // only by emissive spheres, many small lights (48 spheres, a bulb in a
-// lampshade and an arealight), rough glass, and a rough-glass furnace.
+// lampshade and an arealight), a desk lamp of 80 emissive triangles in a
+// shade with three arealights (the coursework's final scene rebuilt), rough
+// glass, and a rough-glass furnace.
 INSTANTIATE_TEST_SUITE_P(OurScenes, MitsubaReference,
-                         ::testing::Values("emissive_spheres", "many_lights", "rough_glass", "rough_glass_furnace"));
+                         ::testing::Values("emissive_spheres", "many_lights", "lamp_room", "rough_glass",
+                                           "rough_glass_furnace"));
 
 // An arealight is a one-sided, black, emitting parallelogram
 // (SCENE_FORMAT.md), so cornell_diffuse with its light rebuilt as two
