@@ -215,7 +215,6 @@ void LightBvh::buildFlat(const std::vector<LightBounds> &lights) {
         int lane = int(i % kWidth);
         if (i < lights.size()) {
             node.set(lane, lights[i], uint32_t(i) | kLeaf);
-            node.count = lane + 1;
             place_[i] = uint32_t(i);
         } else {
             node.set(lane, none, kNone);
@@ -252,7 +251,6 @@ uint32_t LightBvh::collapse(const std::vector<BuildNode> &binary, uint32_t root,
         children[size_t(widest)] = split + 1;
         children[size_t(count++)] = binary[split].index;
     }
-    nodes_[index].count = count;
     for (int lane = 0; lane < count; ++lane) {
         const BuildNode &c = binary[children[size_t(lane)]];
         uint32_t place = index * kWidth + uint32_t(lane);
@@ -379,9 +377,8 @@ void LightBvh::runningSums(const Node &node, const Vec3 &p, const Vec3 &n, Float
                                              _mm256_permute_ps(x, _MM_SHUFFLE(3, 3, 3, 3)), 0x08);
     _mm256_store_ps(sums, _mm256_add_ps(x, lowTotal));
 #else
-    for (int k = 0; k < 4; ++k) sums[k] = k == 0 ? importance[0] : sums[k - 1] + importance[k];
-    for (int k = 4; k < kWidth; ++k) sums[k] = k == 4 ? importance[4] : sums[k - 1] + importance[k];
-    for (int k = 4; k < kWidth; ++k) sums[k] += sums[3];
+    Float sum = 0;
+    for (int k = 0; k < kWidth; ++k) sums[k] = sum += importance[k];
 #endif
 }
 
