@@ -199,8 +199,10 @@ Vec3 SurfaceBsdf::sampleHalfVector(Float u1, Float u2) const {
 }
 
 bool SurfaceBsdf::sampleRoughDielectric(Float u, Float u1, Float u2, BsdfSample *out) const {
-    if (dot(n_, wo_) <= 0) return false;
-    Vec3 h = sampleHalfVector(u1, u2);
+    Float cosO = dot(n_, wo_);
+    if (cosO <= 0) return false;
+    Vec3 hLocal = sampleVisibleNormal(toLocal(wo_), alpha_, u1, u2);
+    Vec3 h = t_ * hLocal.x + b_ * hLocal.y + n_ * hLocal.z;
     Float cosHO = dot(wo_, h);
     if (cosHO <= 0) return false;
     // Reflect or refract about the microfacet with its Fresnel probability
@@ -215,11 +217,28 @@ bool SurfaceBsdf::sampleRoughDielectric(Float u, Float u1, Float u2, BsdfSample 
     // A microfacet reflection below the surface (or a refraction above it)
     // carries no energy (G1(wi) = 0): reject it, so that the density of the
     // directions returned is exactly pdf().
-    if ((dot(n_, wi) > 0) != reflection) return false;
-    Float p;
-    Color f = evalRoughDielectric(wi, &p);
-    if (!reflection) out->etaScale = eta_ * eta_;
-    return finishGlossySample(wi, f, p, out);
+    Float cosI = dot(n_, wi);
+    if ((cosI > 0) != reflection || cosI == 0) return false;
+    Float cosHI = dot(wi, h);
+    // evalRoughDielectric()'s pdf and value at wi, from the sampled half
+    // vector rather than one rebuilt from wi: f |cos| / pdf reduces to
+    // G1(wi) (Heitz 2018, eq. 19), over eta^2 and filtered for a refraction.
+    Float g1o = ggx::smithG1(cosO, alpha_), g1i = ggx::smithG1(cosI, alpha_);
+    Float pdfHalf = g1o * cosHO * ggx::distribution(hLocal, alpha_) / cosO;
+    Float weight = roughDielectricProbability_;
+    if (reflection) {
+        out->pdf = weight * fresnel * pdfHalf / (4 * cosHI);
+        out->weight = Color(g1i);
+    } else {
+        Float denominator = cosHO + eta_ * cosHI;
+        out->pdf = weight * (1 - fresnel) * pdfHalf * eta_ * eta_ * std::abs(cosHI) / (denominator * denominator);
+        out->weight = m_->transmissionFilter * (g1i / (eta_ * eta_));
+        out->etaScale = eta_ * eta_;
+    }
+    if (!(out->pdf > 0) || !std::isfinite(out->pdf)) return false;
+    out->wi = wi;
+    out->delta = false;
+    return true;
 }
 
 bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {

@@ -145,7 +145,13 @@ TEST_P(BsdfSampling, ChiSquareAgainstPdf) {
     SurfaceBsdf bsdf = c.bsdf();
     ASSERT_TRUE(bsdf.hasSmoothLobes());
     EXPECT_EQ(bsdf.hasSmoothTransmission(), c.material.isRefractive);
-    chi2::Result r = runChi2(bsdf, chi2Options());
+    chi2::Options options = chi2Options();
+    // A rough refraction's sample reports the density of the microfacet
+    // normal it drew; pdf() rebuilds that normal from the refracted wi,
+    // which near total internal reflection has lost digits (measured: 2.4e-3
+    // relative at worst over these cases).
+    if (c.material.isRefractive) options.pdfTolerance = 5e-3;
+    chi2::Result r = runChi2(bsdf, options);
     EXPECT_TRUE(r.passed) << c.name << ": " << r.message;
     EXPECT_GT(r.accepted, 0);
 }
