@@ -20,6 +20,9 @@ inline Color emitted(const Material &m, const SurfaceInteraction &si, const Vec3
 }
 
 constexpr int kRussianRouletteDepth = 5;  // Mitsuba's rr_depth
+// Straight passes through surfaces of opacity < 1 one path may make: they
+// are no bounces, and every surface along the ray gives at most one.
+constexpr int kMaxPassThroughs = 1024;
 
 // Russian roulette after the first few bounces: the path survives with
 // probability q and is reweighted by 1/q, which never changes the expected
@@ -89,11 +92,17 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
     // subsurface material), or none.
     const Material *medium = nullptr;
 
-    for (int depth = 0;; ++depth) {
+    // depth counts the bounces so far: scattering at surfaces and in media,
+    // not the straight passes through a surface of opacity < 1, which next-
+    // event estimation crosses too (scene.transmittance()). Were they
+    // bounces, a light sample through such a surface at the last bounce
+    // would be MIS-weighted against BSDF paths that nbounces cuts short.
+    int depth = 0, passes = 0;
+    for (bool camera = true;; camera = false) {
         ++context.rays;
         Hit hit;
         bool found;
-        if (depth == 0 && first) {
+        if (camera && first) {
             hit = *first;
             found = firstFound;
         } else {
@@ -119,6 +128,7 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
                 ray = Ray{p, sampleHenyeyGreenstein(ray.d, medium->g, uPhase.x, uPhase.y)};
                 lastWasDelta = true;  // no light sampling inside the medium
                 if (!survivesRoulette(depth, throughput, etaScale, context.get1D())) break;
+                ++depth;
                 continue;
             }
             if (!found) break;  // a medium without a closed boundary
@@ -145,7 +155,10 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
         }
         // nbounces counts the bounces after the camera ray: at depth d a
         // light sample or a BSDF sample makes a path of d + 2 segments.
-        if (depth >= maxBounces) break;
+        // Past the last bounce only a pass-through goes on, toward what
+        // the last vertex's light sample saw through this surface.
+        const bool pastLastBounce = depth >= maxBounces;
+        if (pastLastBounce && !(m.opacity < 1)) break;
 
         Vec3 wo = -ray.d;
         bool entering = dot(ray.d, si.geometricNormal) < 0;
@@ -166,7 +179,7 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
 
         // Next-event estimation: one light chosen by the light BVH, one
         // point on it, combined with BSDF sampling by MIS.
-        if (bsdf.hasSmoothLobes() && !lights_->empty()) {
+        if (!pastLastBounce && bsdf.hasSmoothLobes() && !lights_->empty()) {
             LightSample ls;
             if (lights_->sample(si.p, lightChoiceNormal, uLight, uLightPoint, &ls)) {
                 Float bsdfPdf;
@@ -187,6 +200,7 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
 
         BsdfSample bs;
         if (!bsdf.sample(uLobe, uDirection.x, uDirection.y, &bs)) break;
+        if (pastLastBounce && !bs.passThrough) break;
         throughput *= bs.weight;
         etaScale *= bs.etaScale;
         if (isBlack(throughput)) break;
@@ -206,6 +220,10 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
         ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
 
         if (!survivesRoulette(depth, throughput, etaScale, uRoulette)) break;
+        if (!bs.passThrough)
+            ++depth;
+        else if (++passes > kMaxPassThroughs)
+            break;
     }
     return result;
 }

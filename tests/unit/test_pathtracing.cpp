@@ -218,21 +218,27 @@ TEST(PathTracing, GgxDistributionIsNormalised) {
 }
 
 // A floor lit by an area light through a black veil of opacity 0.6 receives
-// 0.4 of the unveiled light, whatever nbounces. A pass-through used to start
-// a new MIS vertex, so a BSDF path floor -> veil -> light took full weight
-// on top of the floor's light sample through the veil: 1.55x too bright at
-// nbounces >= 2 (found by the Blender round trip against Cycles, issue 10).
-TEST(PathTracing, PartialOpacityPassesLightOnceWithoutDoubleCounting) {
-    auto floorMean = [](bool veiled, int bounces) {
+// 0.4 of the unveiled light, whatever nbounces, and seen through the veil it
+// is 0.4 x 0.4 = 0.16 as bright. A pass-through used to start a new MIS
+// vertex, so a BSDF path floor -> veil -> light took full weight on top of
+// the floor's light sample through the veil: 1.55x too bright at nbounces
+// >= 2 (found by the Blender round trip against Cycles, issue 10). It also
+// used to count as a bounce: at nbounces 1 the floor's light sample through
+// the veil kept its MIS weight while the BSDF paths it was weighed against
+// were cut at the veil (0.255 instead of 0.4 under a 6 m light), and the
+// floor seen through the veil had no bounce left for its light sample (0).
+TEST(PathTracing, PartialOpacityPassesLightOnceAndIsNoBounce) {
+    auto floorMean = [](bool veiled, int bounces, double lightHalfSize, double cameraHeight) {
         std::string veil = veiled ? R"(,
           {"type": "triangle", "v0": [-4, 1, -4], "v1": [4, 1, 4], "v2": [4, 1, -4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}},
           {"type": "triangle", "v0": [-4, 1, -4], "v1": [-4, 1, 4], "v2": [4, 1, 4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}})"
                                   : "";
+        std::string half = std::to_string(lightHalfSize), height = std::to_string(cameraHeight);
         Scene scene = loadSceneFromString(
             R"({"rendermode": "pathtracing", "nbounces": )" + std::to_string(bounces) + R"(,
-          "camera": {"width": 24, "height": 24, "position": [0, 0.6, -0.01], "lookAt": [0, 0, 0], "upVector": [0, 0, 1], "fov": 60},
+          "camera": {"width": 24, "height": 24, "position": [0, )" + height + R"(, -0.01], "lookAt": [0, 0, 0], "upVector": [0, 0, 1], "fov": 60},
           "scene": {"backgroundcolor": [0, 0, 0],
-            "lightsources": [{"type": "arealight", "position": [0, 2, 0], "u": [0.5, 0, 0], "v": [0, 0, 0.5], "intensity": [4, 4, 4]}],
+            "lightsources": [{"type": "arealight", "position": [0, 2, 0], "u": [)" + half + R"(, 0, 0], "v": [0, 0, )" + half + R"(], "intensity": [4, 4, 4]}],
             "shapes": [
           {"type": "triangle", "v0": [-4, 0, -4], "v1": [4, 0, 4], "v2": [4, 0, -4], "material": {"kd": 1, "diffusecolor": [0.5, 0.5, 0.5]}},
           {"type": "triangle", "v0": [-4, 0, -4], "v1": [-4, 0, 4], "v2": [4, 0, 4], "material": {"kd": 1, "diffusecolor": [0.5, 0.5, 0.5]}})" +
@@ -243,9 +249,17 @@ TEST(PathTracing, PartialOpacityPassesLightOnceWithoutDoubleCounting) {
         for (float v : image.pixels) sum += v;
         return sum / double(image.pixels.size());
     };
-    const double open = floorMean(false, 8);
-    ASSERT_GT(open, 0.05);
-    for (int bounces : {1, 2, 8}) EXPECT_NEAR(floorMean(true, bounces) / open, 0.4, 0.012) << "nbounces " << bounces;
+    for (double lightHalfSize : {0.5, 3.0}) {
+        // The camera under the veil, then above it looking through.
+        for (double cameraHeight : {0.6, 1.5}) {
+            const double open = floorMean(false, 8, lightHalfSize, cameraHeight);
+            ASSERT_GT(open, 0.05);
+            const double expected = cameraHeight < 1 ? 0.4 : 0.16;
+            for (int bounces : {1, 2, 8})
+                EXPECT_NEAR(floorMean(true, bounces, lightHalfSize, cameraHeight) / open, expected, 0.03 * expected)
+                    << "nbounces " << bounces << ", light " << 2 * lightHalfSize << " m, camera at " << cameraHeight;
+        }
+    }
 }
 
 }  // namespace
