@@ -38,19 +38,19 @@ Float smithG1(Float cosTheta, Float alpha) {
 
 namespace {
 
-// Heitz 2018, "Sampling the GGX Distribution of Visible Normals": a half
-// vector in the local frame (z = normal) for local outgoing direction wo.
+// A half vector in the local frame (z = normal) for local outgoing direction
+// wo, with the density of visible normals of Heitz 2018, "Sampling the GGX
+// Distribution of Visible Normals", by way of Dupuy and Benyoub 2023,
+// "Sampling Visible GGX Normals with Spherical Caps": in the configuration
+// stretched to alpha = 1 the visible normals are the halfway vectors
+// between wo and directions uniform over the spherical cap z > -wo.z. One
+// square root and one normalisation fewer than Heitz's projected disk.
 Vec3 sampleVisibleNormal(const Vec3 &wo, Float alpha, Float u1, Float u2) {
     Vec3 v = normalize(Vec3(alpha * wo.x, alpha * wo.y, wo.z));
-    Float lensq = v.x * v.x + v.y * v.y;
-    Vec3 t1 = lensq > 0 ? Vec3(-v.y, v.x, 0) / std::sqrt(lensq) : Vec3(1, 0, 0);
-    Vec3 t2 = cross(v, t1);
-    Float r = std::sqrt(u1);
-    Float phi = 2 * kPi * u2;
-    Float p1 = r * std::cos(phi), p2 = r * std::sin(phi);
-    Float s = Float(0.5) * (1 + v.z);
-    p2 = (1 - s) * std::sqrt(std::max(Float(0), 1 - p1 * p1)) + s * p2;
-    Vec3 h = t1 * p1 + t2 * p2 + v * std::sqrt(std::max(Float(0), 1 - p1 * p1 - p2 * p2));
+    Float phi = 2 * kPi * u1;
+    Float z = (1 - u2) * (1 + v.z) - v.z;
+    Float sinTheta = std::sqrt(clamp(1 - z * z, 0, 1));
+    Vec3 h = Vec3(sinTheta * std::cos(phi), sinTheta * std::sin(phi), z) + v;
     return normalize(Vec3(alpha * h.x, alpha * h.y, std::max(Float(1e-6), h.z)));
 }
 
