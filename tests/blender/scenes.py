@@ -322,12 +322,12 @@ def mixed_nodes(res=64):
     return nb
 
 
-def transparent_veil(res=64):
-    """Mix(Diffuse, Transparent): our opacity. Known to fail: our path tracer
-    counts an emitter reached through a partly transparent surface twice
-    (see KNOWN_RENDERER_BUGS in roundtrip.py)."""
-    nb = 8
+def transparent_veil(res=64, nb=8, light_size=0.6):
+    """Mix(Diffuse, Transparent): our opacity. Once failed: our path tracer
+    counted an emitter reached through a partly transparent surface twice."""
     reset(res, res, nb)
+    # A pass through a transparent surface is no bounce in our path tracer.
+    bpy.context.scene.cycles.transparent_max_bounces = max(nb - 1, 8)
     plane(8, (0, 0, 0), (0, 0, 0), material("floor", "diffuse", color=(0.6, 0.6, 0.6)))
     plane(8, (0, 1.5, 2), (math.pi / 2, 0, 0), material("wall", "diffuse", color=(0.5, 0.4, 0.3)))
     veil = material("veil", "diffuse", color=(0.2, 0.5, 0.8))
@@ -339,9 +339,17 @@ def transparent_veil(res=64):
     nt.links.new(mix.outputs[0], nt.nodes["Material Output"].inputs["Surface"])
     plane(1.0, (0.0, 0.0, 0.6), (0, 0, math.radians(15)), veil)  # a canopy between the light and the floor
     sphere(0.25, (0.1, 0.1, 0.25), material("ball", "diffuse", color=(0.8, 0.6, 0.2)))
-    light("AREA", (0.3, -0.5, 2.5), 100.0, rotation=(math.radians(10), 0, 0), shape="SQUARE", size=0.6)
+    light("AREA", (0.3, -0.5, 2.5), 100.0 * (light_size / 0.6) ** 2, rotation=(math.radians(10), 0, 0),
+          shape="SQUARE", size=light_size)
     camera((0.0, -3.0, 1.4), (0.0, 0.0, 0.35), lens=35.0)
     return nb
+
+
+def transparent_veil_direct(res=64):
+    """The veil with direct light only, under a 3 m light: a pass through the
+    veil once counted as a bounce, so the floor's light sample through it
+    was weighed against BSDF paths cut short there (too dark)."""
+    return transparent_veil(res, nb=1, light_size=3.0)
 
 
 def many_lights_room(res=64):
@@ -399,6 +407,7 @@ SCENES = {
     "depth_of_field": depth_of_field,
     "mixed_nodes": mixed_nodes,
     "transparent_veil": transparent_veil,
+    "transparent_veil_direct": transparent_veil_direct,
 }
 
 
