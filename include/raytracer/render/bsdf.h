@@ -15,8 +15,9 @@ struct BsdfSample {
     Float pdf = 0;   // solid-angle pdf (of the chosen lobe times its probability)
     bool delta = false;
     // The opacity pass-through: the path goes straight on and this point is
-    // no scattering vertex (the next emitter hit is weighed against the
-    // light sample of the vertex before, whose shadow ray crossed here).
+    // no scattering vertex and no bounce (the next emitter hit is weighed
+    // against the light sample of the vertex before, whose shadow ray
+    // crossed here).
     bool passThrough = false;
     // eta^2 of a refraction (n_transmitted / n_incident), 1 otherwise. The
     // 1/eta^2 radiance scale in `weight` is undone by it for Russian
