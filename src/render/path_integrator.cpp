@@ -20,9 +20,6 @@ inline Color emitted(const Material &m, const SurfaceInteraction &si, const Vec3
 }
 
 constexpr int kRussianRouletteDepth = 5;  // Mitsuba's rr_depth
-// Straight passes through surfaces of opacity < 1 one path may make: they
-// are no bounces, and every surface along the ray gives at most one.
-constexpr int kMaxPassThroughs = 1024;
 
 // Russian roulette after the first few bounces: the path survives with
 // probability q and is reweighted by 1/q, which never changes the expected
@@ -189,7 +186,8 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
                     Vec3 span = ls.position - start;
                     Float spanLength = length(span);
                     ++context.rays;
-                    Color visible = scene.transmittance(Ray{start, span / spanLength}, spanLength * (1 - Float(1e-4)));
+                    Color visible =
+                        scene.transmittance(Ray{start, span / spanLength}, spanLength * (1 - Float(1e-4)), true);
                     if (!isBlack(visible)) {
                         Float weight = ls.delta ? 1 : powerHeuristic(ls.pdf, bsdfPdf);
                         result += throughput * f * visible * ls.radiance * (weight / ls.pdf);
@@ -219,11 +217,14 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
         }
         ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
 
+        // A pass is no bounce, and no roulette either: choosing it with
+        // probability 1 - opacity already plays that part.
+        if (bs.passThrough) {
+            if (++passes > Scene::kMaxTransparentCrossings) break;
+            continue;
+        }
         if (!survivesRoulette(depth, throughput, etaScale, uRoulette)) break;
-        if (!bs.passThrough)
-            ++depth;
-        else if (++passes > kMaxPassThroughs)
-            break;
+        ++depth;
     }
     return result;
 }

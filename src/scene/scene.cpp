@@ -86,7 +86,7 @@ int Scene::primitiveMaterial(uint32_t id) const {
     return 0;
 }
 
-Color Scene::transmittance(const Ray &ray, Float tMax) const {
+Color Scene::transmittance(const Ray &ray, Float tMax, bool media) const {
     if (!hasTranslucent_) return occluded(ray, tMax) ? Color(0) : Color(1);
     // Most shadow rays meet an opaque surface: find that with the early-exit
     // query first, ignoring translucent surfaces.
@@ -103,18 +103,47 @@ Color Scene::transmittance(const Ray &ray, Float tMax) const {
     // (1 - opacity) * transmissionfilter of the light.
     Color result(1);
     Ray walk = ray;
-    Float remaining = tMax;
-    for (int crossings = 0; crossings < 256; ++crossings) {
+    Float remaining = tMax, travelled = 0;
+    // The subsurface material the ray went into, and where.
+    const Material *medium = nullptr;
+    Float entered = 0;
+    auto leaveMedium = [&](Float at) {
+        if (!medium) return;
+        Color sigmaT = medium->sigmaA + medium->sigmaS;
+        Float d = at - entered;
+        result *= Color(std::exp(-sigmaT.x * d), std::exp(-sigmaT.y * d), std::exp(-sigmaT.z * d));
+        medium = nullptr;
+    };
+    for (int crossings = 0; crossings < kMaxTransparentCrossings; ++crossings) {
         Hit hit;
-        if (!intersect(walk, remaining, &hit)) return result;
+        if (!intersect(walk, remaining, &hit)) {
+            leaveMedium(travelled + remaining);
+            return result;
+        }
         SurfaceInteraction si = interaction(walk, hit);
         const Material &m = materials[size_t(si.material)];
         if (m.opacity >= 1) return Color(0);
         result *= m.transmissionFilter * (1 - m.opacity);
+        if (media && m.hasSubsurface()) {
+            // The geometric normal points out of the object.
+            if (dot(walk.d, si.geometricNormal) < 0) {
+                if (!medium) {
+                    medium = &m;
+                    entered = travelled + hit.t;
+                }
+            } else if (medium == &m) {
+                leaveMedium(travelled + hit.t);
+            }
+        }
         if (isBlack(result)) return result;
         Vec3 origin = offsetRayOrigin(si.p, si.geometricNormal, walk.d);
-        remaining -= length(origin - walk.o);
-        if (remaining <= 0) return result;
+        Float step = length(origin - walk.o);
+        remaining -= step;
+        travelled += step;
+        if (remaining <= 0) {
+            leaveMedium(travelled + remaining);
+            return result;
+        }
         walk.o = origin;
     }
     return Color(0);

@@ -59,7 +59,12 @@ struct Options {
     // Family-wise significance and the number of tests in the family.
     double significance = 0.01;
     int testCount = 1;
-    double pdfTolerance = 1e-3;  // relative
+    // A sample's pdf and weight against pdf() and eval() / pdf(), relative.
+    double pdfTolerance = 1e-3, weightTolerance = 1e-3;
+    // The fraction of samples whose pdf may miss pdfTolerance, never by more
+    // than pdfOutlierTolerance (float rounding where the pdf is ill-
+    // conditioned); 0: none.
+    double pdfOutlierFraction = 0, pdfOutlierTolerance = 5e-2;
     uint64_t seed = 1;
 };
 
@@ -72,6 +77,7 @@ struct Result {
     double pdfIntegral = 0;  // of the density over the sphere (numerical)
     int64_t accepted = 0;    // samples that returned a direction
     int64_t pdfMismatches = 0, weightMismatches = 0;
+    int64_t pdfOutliers = 0;  // past pdfTolerance, within pdfOutlierTolerance
     int64_t impossibleSamples = 0;  // in bins where the density integrates to 0
     std::string message;
 };
@@ -257,7 +263,12 @@ inline Result test(const Frame &frame, const Sampler &sample, const Density &pdf
         ++r.accepted;
         Vec3 w = s->direction;
         double expectedPdf = pdf(w);
-        if (!(std::abs(s->pdf - expectedPdf) <= o.pdfTolerance * std::max<double>(s->pdf, expectedPdf))) {
+        double pdfScale = std::max<double>(s->pdf, expectedPdf);
+        double pdfError = std::abs(s->pdf - expectedPdf);
+        if (!(pdfError <= o.pdfTolerance * pdfScale) && o.pdfOutlierFraction > 0 &&
+            pdfError <= o.pdfOutlierTolerance * pdfScale) {
+            ++r.pdfOutliers;
+        } else if (!(pdfError <= o.pdfTolerance * pdfScale)) {
             if (r.pdfMismatches++ == 0)
                 firstMismatch << "sample pdf " << s->pdf << " but pdf(wi) " << expectedPdf << "; ";
         }
@@ -265,7 +276,7 @@ inline Result test(const Frame &frame, const Sampler &sample, const Density &pdf
             Color expected = integrand(w) / Float(expectedPdf);
             for (int c = 0; c < 3; ++c) {
                 double a = (*s->weight)[c], b = expected[c];
-                if (!(std::abs(a - b) <= o.pdfTolerance * std::max(std::abs(a), std::abs(b)) + 1e-7)) {
+                if (!(std::abs(a - b) <= o.weightTolerance * std::max(std::abs(a), std::abs(b)) + 1e-7)) {
                     if (r.weightMismatches++ == 0)
                         firstMismatch << "sample weight " << a << " but integrand/pdf " << b << "; ";
                     break;
@@ -333,6 +344,7 @@ inline Result test(const Frame &frame, const Sampler &sample, const Density &pdf
             << r.level << "), pdf integral " << r.pdfIntegral << ", accepted " << r.accepted << "/" << o.samples;
     if (r.impossibleSamples > 0) message << "; " << r.impossibleSamples << " samples where pdf integrates to 0";
     if (r.pdfMismatches > 0) message << "; " << r.pdfMismatches << " pdf mismatches";
+    if (r.pdfOutliers > 0) message << "; " << r.pdfOutliers << " pdfs within the outlier tolerance";
     if (r.weightMismatches > 0) message << "; " << r.weightMismatches << " weight mismatches";
     if (r.pdfMismatches + r.weightMismatches > 0) message << " (first: " << firstMismatch.str() << ")";
     if (r.pValue < r.level) {
@@ -348,7 +360,8 @@ inline Result test(const Frame &frame, const Sampler &sample, const Density &pdf
                     << ": " << observed[worst[k]] << "/" << expected[worst[k]] << ")";
     }
     r.message = message.str();
-    r.passed = r.pValue >= r.level && r.impossibleSamples == 0 && r.pdfMismatches == 0 && r.weightMismatches == 0;
+    r.passed = r.pValue >= r.level && r.impossibleSamples == 0 && r.pdfMismatches == 0 && r.weightMismatches == 0 &&
+               double(r.pdfOutliers) <= o.pdfOutlierFraction * double(r.accepted);
     return r;
 }
 

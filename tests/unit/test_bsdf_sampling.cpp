@@ -149,9 +149,10 @@ TEST_P(BsdfSampling, ChiSquareAgainstPdf) {
     // A rough refraction's sample reports the density of the microfacet
     // normal it drew; pdf() rebuilds that normal from the refracted wi. Near
     // total internal reflection (from inside) 1 - F is steep there and wi
-    // has lost digits: up to 45 samples per million differ by more than
-    // 1e-4, the worst by 7.4e-3 (measured over these cases).
-    if (c.material.isRefractive && c.inside) options.pdfTolerance = 1e-2;
+    // has lost digits in float (in double they agree to 3e-12): up to 45
+    // samples per million differ by more than 1e-4, the worst by about 1e-2.
+    // Up to 1e-4 of them may miss 1e-3, by at most 5e-2; weights keep 1e-3.
+    if (c.material.isRefractive && c.inside) options.pdfOutlierFraction = 1e-4;
     chi2::Result r = runChi2(bsdf, options);
     EXPECT_TRUE(r.passed) << c.name << ": " << r.message;
     EXPECT_GT(r.accepted, 0);

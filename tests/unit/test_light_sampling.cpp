@@ -24,7 +24,7 @@ chi2::Options chi2Options(int64_t samples = 400000) {
     chi2::Options o;
     o.samples = samples;
     o.testCount = kChi2Tests;
-    o.pdfTolerance = 2e-3;
+    o.pdfTolerance = o.weightTolerance = 2e-3;
     return o;
 }
 

@@ -262,5 +262,39 @@ TEST(PathTracing, PartialOpacityPassesLightOnceAndIsNoBounce) {
     }
 }
 
+// An index-matched (refractiveindex 1) absorbing sphere lets the same light
+// through whatever its opacity: the opaque part refracts straight on, the
+// rest passes straight on, and both then cross the medium. So the floor in
+// its shadow must be as bright at opacity 0.5 as at opacity 1, where only
+// BSDF paths through it can reach the light. Light samples through the
+// sphere used to skip the medium's absorption (exp(-sigma_t d)) while the
+// BSDF paths they are weighed against paid it: the shadow came out bright.
+TEST(PathTracing, PartlyOpaqueSubsurfaceAbsorbsLightSamplesToo) {
+    auto shadowMean = [](double opacity) {
+        Scene scene = loadSceneFromString(
+            R"({"rendermode": "pathtracing", "nbounces": 8,
+          "camera": {"width": 16, "height": 16, "position": [0, 0.5, -0.01], "lookAt": [0, 0, 0], "upVector": [0, 0, 1], "fov": 40},
+          "scene": {"backgroundcolor": [0, 0, 0],
+            "lightsources": [{"type": "arealight", "position": [0, 3, 0], "u": [0.6, 0, 0], "v": [0, 0, 0.6], "intensity": [4, 4, 4]}],
+            "shapes": [
+          {"type": "triangle", "v0": [-4, 0, -4], "v1": [4, 0, 4], "v2": [4, 0, -4], "material": {"kd": 1, "diffusecolor": [0.5, 0.5, 0.5]}},
+          {"type": "triangle", "v0": [-4, 0, -4], "v1": [-4, 0, 4], "v2": [4, 0, 4], "material": {"kd": 1, "diffusecolor": [0.5, 0.5, 0.5]}},
+          {"type": "sphere", "center": [0, 1.5, 0], "radius": 0.7, "material": {"refractiveindex": 1, "sigma_a": 1, "sigma_s": 0.001, "opacity": )" +
+                std::to_string(opacity) + R"(}}]}})",
+            "absorber.json", ".");
+        RgbImage image = renderScene(scene, 1024);
+        double sum = 0;
+        for (float v : image.pixels) sum += v;
+        return sum / double(image.pixels.size());
+    };
+    const double solid = shadowMean(1), partly = shadowMean(0.5);
+    EXPECT_NEAR(partly / solid, 1.0, 0.03) << "opacity 1: " << solid << ", opacity 0.5: " << partly;
+    // The direct light alone, integrated numerically over the pixels' floor
+    // and the light (2M point pairs, each attenuated by exp(-chord)):
+    // 0.02617 (the open floor's is about 0.1).
+    EXPECT_NEAR(solid, 0.02617, 0.03 * 0.02617);
+    EXPECT_NEAR(partly, 0.02617, 0.03 * 0.02617);
+}
+
 }  // namespace
 }  // namespace rt

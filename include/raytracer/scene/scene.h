@@ -88,8 +88,14 @@ public:
     bool hasTranslucent() const { return hasTranslucent_; }
     // Fraction of light that reaches distance tMax along the ray, through
     // surfaces with opacity < 1 (tinted by transmissionfilter); 0 if an
-    // opaque surface is in the way.
-    Color transmittance(const Ray &ray, Float tMax) const;
+    // opaque surface is in the way, or past kMaxTransparentCrossings. With
+    // `media`, the stretches inside a subsurface material (entered through
+    // its surface along the ray) also absorb and scatter away
+    // exp(-(sigma_a + sigma_s) d), as the path tracer's random walk does.
+    Color transmittance(const Ray &ray, Float tMax, bool media = false) const;
+    // The most surfaces of opacity < 1 one shadow ray crosses, and one path
+    // passes straight through.
+    static constexpr int kMaxTransparentCrossings = 1024;
 
     SurfaceInteraction interaction(const Ray &ray, const Hit &hit) const;
     // (u, v) of SCENE_FORMAT.md "Texture coordinates" at the hit.
