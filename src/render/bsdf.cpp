@@ -48,9 +48,11 @@ namespace {
 Vec3 sampleVisibleNormal(const Vec3 &wo, Float alpha, Float u1, Float u2) {
     Vec3 v = normalize(Vec3(alpha * wo.x, alpha * wo.y, wo.z));
     Float phi = 2 * kPi * u1;
-    Float z = (1 - u2) * (1 + v.z) - v.z;
-    Float sinTheta = std::sqrt(clamp(1 - z * z, 0, 1));
-    Vec3 h = Vec3(sinTheta * std::cos(phi), sinTheta * std::sin(phi), z) + v;
+    // z uniform in (-v.z, 1]; (1 - z)(1 + z) keeps its digits near z = -1.
+    Float zPlusV = (1 - u2) * (1 + v.z);
+    Float z = zPlusV - v.z;
+    Float sinTheta = std::sqrt(std::max(Float(0), (1 - z) * (1 + z)));
+    Vec3 h(sinTheta * std::cos(phi) + v.x, sinTheta * std::sin(phi) + v.y, zPlusV);
     return normalize(Vec3(alpha * h.x, alpha * h.y, std::max(Float(1e-6), h.z)));
 }
 
