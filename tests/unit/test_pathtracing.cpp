@@ -4,6 +4,7 @@
 // furnace and BSDF checks.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -227,12 +228,18 @@ TEST(PathTracing, GgxDistributionIsNormalised) {
 // the veil kept its MIS weight while the BSDF paths it was weighed against
 // were cut at the veil (0.255 instead of 0.4 under a 6 m light), and the
 // floor seen through the veil had no bounce left for its light sample (0).
+// Two veils: 0.16 and 0.0256 (MIS across two passes).
 TEST(PathTracing, PartialOpacityPassesLightOnceAndIsNoBounce) {
-    auto floorMean = [](bool veiled, int bounces, double lightHalfSize, double cameraHeight) {
-        std::string veil = veiled ? R"(,
-          {"type": "triangle", "v0": [-4, 1, -4], "v1": [4, 1, 4], "v2": [4, 1, -4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}},
-          {"type": "triangle", "v0": [-4, 1, -4], "v1": [-4, 1, 4], "v2": [4, 1, 4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}})"
-                                  : "";
+    // veils black veils of opacity 0.6, at heights 1 and 1.2.
+    auto floorMean = [](int veils, int bounces, double lightHalfSize, double cameraHeight) {
+        std::string veil;
+        for (int k = 0; k < veils; ++k) {
+            std::string y = k == 0 ? "1" : "1.2";
+            veil += R"(,
+          {"type": "triangle", "v0": [-4, Y, -4], "v1": [4, Y, 4], "v2": [4, Y, -4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}},
+          {"type": "triangle", "v0": [-4, Y, -4], "v1": [-4, Y, 4], "v2": [4, Y, 4], "material": {"kd": 1, "diffusecolor": [0, 0, 0], "opacity": 0.6}})";
+            for (size_t at; (at = veil.find('Y')) != std::string::npos;) veil.replace(at, 1, y);
+        }
         std::string half = std::to_string(lightHalfSize), height = std::to_string(cameraHeight);
         Scene scene = loadSceneFromString(
             R"({"rendermode": "pathtracing", "nbounces": )" + std::to_string(bounces) + R"(,
@@ -250,14 +257,19 @@ TEST(PathTracing, PartialOpacityPassesLightOnceAndIsNoBounce) {
         return sum / double(image.pixels.size());
     };
     for (double lightHalfSize : {0.5, 3.0}) {
-        // The camera under the veil, then above it looking through.
+        // The camera under the veils, then above them looking through.
         for (double cameraHeight : {0.6, 1.5}) {
-            const double open = floorMean(false, 8, lightHalfSize, cameraHeight);
+            const double open = floorMean(0, 8, lightHalfSize, cameraHeight);
             ASSERT_GT(open, 0.05);
-            const double expected = cameraHeight < 1 ? 0.4 : 0.16;
-            for (int bounces : {1, 2, 8})
-                EXPECT_NEAR(floorMean(true, bounces, lightHalfSize, cameraHeight) / open, expected, 0.03 * expected)
-                    << "nbounces " << bounces << ", light " << 2 * lightHalfSize << " m, camera at " << cameraHeight;
+            for (int veils : {1, 2}) {
+                // 0.4 per veil crossed by the light, and again by the view.
+                const double expected = std::pow(0.4, cameraHeight < 1 ? veils : 2 * veils);
+                for (int bounces : {1, 2, 8})
+                    EXPECT_NEAR(floorMean(veils, bounces, lightHalfSize, cameraHeight) / open, expected,
+                                0.03 * expected)
+                        << veils << " veils, nbounces " << bounces << ", light " << 2 * lightHalfSize
+                        << " m, camera " << (cameraHeight < 1 ? "under" : "above") << " them";
+            }
         }
     }
 }
