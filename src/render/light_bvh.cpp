@@ -382,6 +382,22 @@ void LightBvh::runningSums(const Node &node, const Vec3 &p, const Vec3 &n, Float
 #endif
 }
 
+// The first lane whose running sum passes target; a lane of importance 0
+// never does. Where rounding took target up to the total, the last lane
+// that can be chosen.
+int LightBvh::chooseLane(const Float *importance, const Float *sums, Float target) {
+    uint32_t passed = 0;
+#ifdef RT_BVH_AVX2
+    passed = uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_set1_ps(target), _mm256_load_ps(sums), _CMP_LT_OQ)));
+#else
+    for (int k = 0; k < kWidth; ++k) passed |= uint32_t(target < sums[k]) << k;
+#endif
+    if (passed) return countTrailingZeros(passed);
+    int lane = kWidth - 1;
+    while (!(importance[lane] > 0)) --lane;
+    return lane;
+}
+
 double LightBvh::choiceProbability(const Node &node, const Vec3 &p, const Vec3 &n, int lane) {
     alignas(32) Float importance[kWidth], sums[kWidth];
     runningSums(node, p, n, importance, sums);
@@ -403,31 +419,21 @@ bool LightBvh::sampleFlat(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *
     double total = flatImportances(p, n, importance, sums);
     if (!(total > 0)) return false;
     // The node whose share of the total holds u * total, then the lane in
-    // it, as sample() picks a lane; rounded past the end, the last light
-    // that can be chosen.
+    // it as sample() picks one. Rounded past the end: the last light that
+    // can be chosen.
     double target = double(uLight) * total, before = 0;
-    int chosen = -1;
-    for (size_t k = 0; k < nodes_.size(); ++k) {
+    size_t k = 0, last = 0;
+    for (; k < nodes_.size(); ++k) {
         double nodeTotal = double(sums[k * kWidth + kWidth - 1]);
-        if (target < before + nodeTotal) {
-            const Float *nodeSums = sums + k * kWidth;
-            Float within = Float(target - before);
-            uint32_t passed = 0;
-#ifdef RT_BVH_AVX2
-            passed = uint32_t(
-                _mm256_movemask_ps(_mm256_cmp_ps(_mm256_set1_ps(within), _mm256_load_ps(nodeSums), _CMP_LT_OQ)));
-#else
-            for (int lane = 0; lane < kWidth; ++lane) passed |= uint32_t(within < nodeSums[lane]) << lane;
-#endif
-            if (passed) chosen = int(k) * kWidth + countTrailingZeros(passed);
-            break;
-        }
+        if (nodeTotal > 0) last = k;
+        if (target < before + nodeTotal) break;
         before += nodeTotal;
     }
-    if (chosen < 0) {
-        for (chosen = int(nodes_.size()) * kWidth - 1; !(importance[chosen] > 0); --chosen) {
-        }
+    if (k == nodes_.size()) {
+        k = last;
+        target = kInfinity;
     }
+    int chosen = int(k) * kWidth + chooseLane(importance + k * kWidth, sums + k * kWidth, Float(target - before));
     *light = uint32_t(chosen);
     *pmf = Float(double(importance[chosen]) / total);
     return true;
@@ -453,24 +459,8 @@ bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *ligh
         runningSums(node, p, n, importance, sums);
         Float total = sums[kWidth - 1];
         if (!(total > 0)) return false;
-        // The first lane whose running sum passes u * total; a lane of
-        // importance 0 never does. Rounded up to the total, the last lane
-        // that can be chosen.
         double target = u * double(total);
-        uint32_t passed = 0;
-#ifdef RT_BVH_AVX2
-        passed = uint32_t(_mm256_movemask_ps(
-            _mm256_cmp_ps(_mm256_set1_ps(Float(target)), _mm256_load_ps(sums), _CMP_LT_OQ)));
-#else
-        for (int k = 0; k < kWidth; ++k) passed |= uint32_t(Float(target) < sums[k]) << k;
-#endif
-        int lane;
-        if (passed) {
-            lane = countTrailingZeros(passed);
-        } else {
-            for (lane = kWidth - 1; !(importance[lane] > 0); --lane) {
-            }
-        }
+        int lane = chooseLane(importance, sums, Float(target));
         double chosen = double(importance[lane]);
         double before = lane > 0 ? double(sums[lane - 1]) : 0.0;
         probability *= chosen / double(total);

@@ -51,7 +51,6 @@ Vec3 sampleHenyeyGreenstein(const Vec3 &d, Float g, Float u1, Float u2) {
     return normalize(t * (sinTheta * std::cos(phi)) + b * (sinTheta * std::sin(phi)) + d * cosTheta);
 }
 
-Color exp(const Color &c) { return {std::exp(c.x), std::exp(c.y), std::exp(c.z)}; }
 Float average(const Color &c) { return (c.x + c.y + c.z) / 3; }
 
 }  // namespace

@@ -109,9 +109,7 @@ Color Scene::transmittance(const Ray &ray, Float tMax, bool media) const {
     Float entered = 0;
     auto leaveMedium = [&](Float at) {
         if (!medium) return;
-        Color sigmaT = medium->sigmaA + medium->sigmaS;
-        Float d = at - entered;
-        result *= Color(std::exp(-sigmaT.x * d), std::exp(-sigmaT.y * d), std::exp(-sigmaT.z * d));
+        result *= exp(-(medium->sigmaA + medium->sigmaS) * (at - entered));
         medium = nullptr;
     };
     for (int crossings = 0; crossings < kMaxTransparentCrossings; ++crossings) {

@@ -119,6 +119,7 @@ inline Vec3 max(const Vec3 &a, const Vec3 &b) {
     return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)};
 }
 inline Vec3 abs(const Vec3 &v) { return {std::abs(v.x), std::abs(v.y), std::abs(v.z)}; }
+inline Vec3 exp(const Vec3 &v) { return {std::exp(v.x), std::exp(v.y), std::exp(v.z)}; }
 inline Float maxComponent(const Vec3 &v) { return std::max(v.x, std::max(v.y, v.z)); }
 inline Float minComponent(const Vec3 &v) { return std::min(v.x, std::min(v.y, v.z)); }
 inline bool isFinite(const Vec3 &v) {

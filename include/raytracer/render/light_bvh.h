@@ -79,6 +79,8 @@ private:
     static void importances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
     // The importances and their running sums (sums[kWidth - 1] the total).
     static void runningSums(const Node &node, const Vec3 &p, const Vec3 &n, Float *importance, Float *sums);
+    // The lane whose stretch of the running sums holds target.
+    static int chooseLane(const Float *importance, const Float *sums, Float target);
     // The probability of taking `lane` at `node`: its share of the sum.
     static double choiceProbability(const Node &node, const Vec3 &p, const Vec3 &n, int lane);
 
