@@ -57,7 +57,10 @@ private:
         Float centreX[kWidth], centreY[kWidth], centreZ[kWidth], radius[kWidth];
         Float wX[kWidth], wY[kWidth], wZ[kWidth], phi[kWidth];
         Float cosThetaO[kWidth], sinThetaO[kWidth], cosThetaE[kWidth];
-        Float twoSided[kWidth];  // 1 or 0
+        // ANDed onto the cosine to the cone's axis: clears the sign bit of a
+        // two-sided lane (0x7fffffff), keeps every bit of a one-sided one.
+        uint32_t signMask[kWidth];
+        Float inverseRadius2[kWidth];  // 1 / radius^2: infinite for a point
         // A light (kLeaf set) or a node index.
         uint32_t child[kWidth];
         uint32_t parent = kNone;  // node * kWidth + lane in it; kNone at the root
