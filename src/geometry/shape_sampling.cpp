@@ -36,9 +36,9 @@ double safeSqrt(double v) { return std::sqrt(std::max(0.0, v)); }
 Float areaToSolidAngle(const Vec3 &ref, const Vec3 &point, const Vec3 &normal, Float area) {
     Vec3 w = point - ref;
     Float d2 = lengthSquared(w);
-    if (!(d2 > 0) || !(area > 0)) return 0;
-    Float cosine = std::abs(dot(normal, w)) / std::sqrt(d2);
-    return cosine > 0 ? d2 / (cosine * area) : 0;
+    // cos = |n . w| / d, so d^2 / (cos A) = d^3 / (|n . w| A).
+    Float projected = std::abs(dot(normal, w)) * area;
+    return d2 > 0 && projected > 0 ? d2 * std::sqrt(d2) / projected : 0;
 }
 
 bool finishAreaSample(const Vec3 &ref, const Vec3 &p, const Vec3 &n, Float area, ShapeSample *out) {
@@ -86,8 +86,6 @@ constexpr double kMinSphericalTriangle = 1e-4;
 constexpr double kMaxSphericalTriangle = 6.2;
 constexpr double kMinSphericalRectangle = 1e-3;
 
-Float triangleArea(const TriangleGeometry &t) { return Float(0.5) * length(cross(t.e1, t.e2)); }
-
 // The unit directions from ref to a triangle's corners, in double.
 struct TriangleCorners {
     DVec3 a, b, c;
@@ -112,8 +110,9 @@ double sphericalTriangleToSample(const TriangleCorners &corners) {
     return solidAngle > kMinSphericalTriangle && solidAngle < kMaxSphericalTriangle ? solidAngle : 0;
 }
 
-bool triangleSubtendsLittle(const TriangleGeometry &tri, const Vec3 &ref) {
-    return subtendsLittle(ref, tri.v0 + (tri.e1 + tri.e2) / 3, triangleArea(tri), kSmallTriangle);
+bool triangleSubtendsLittle(const SampledTriangle &tri, const Vec3 &ref) {
+    const TriangleGeometry &g = tri.geometry;
+    return subtendsLittle(ref, g.v0 + (g.e1 + g.e2) / 3, tri.area, kSmallTriangle);
 }
 
 // Urena et al. 2013, section 3: the spherical rectangle of `rect` seen from
@@ -284,16 +283,24 @@ double sphericalTriangleArea(const TriangleGeometry &tri, const Vec3 &ref) {
     return TriangleCorners(tri, ref).solidAngle();
 }
 
-bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeSample *out) {
-    const Vec3 n = tri.geometricNormal();
+SampledTriangle::SampledTriangle(const TriangleGeometry &triangle) : geometry(triangle) {
+    Vec3 n = cross(triangle.e1, triangle.e2);
+    Float length2 = lengthSquared(n);
+    normal = length2 > 0 ? n / std::sqrt(length2) : n;
+    area = Float(0.5) * std::sqrt(length2);
+}
+
+bool sampleTriangle(const SampledTriangle &tri, const Vec3 &ref, Vec2 u, ShapeSample *out) {
+    const Vec3 &n = tri.normal;
     auto byArea = [&] {
         // Uniform on the triangle (pbrt-v4 A.5.5, square-root mapping).
+        const TriangleGeometry &g = tri.geometry;
         Float su = std::sqrt(u.x);
-        Vec3 p = tri.v0 + tri.e1 * (su * (1 - u.y)) + tri.e2 * (su * u.y);
-        return finishAreaSample(ref, p, n, triangleArea(tri), out);
+        Vec3 p = g.v0 + g.e1 * (su * (1 - u.y)) + g.e2 * (su * u.y);
+        return finishAreaSample(ref, p, n, tri.area, out);
     };
     if (triangleSubtendsLittle(tri, ref)) return byArea();
-    const TriangleCorners corners(tri, ref);
+    const TriangleCorners corners(tri.geometry, ref);
     double area = sphericalTriangleToSample(corners);
     if (area == 0) return byArea();
     // Arvo 1995, "Stratified Sampling of Spherical Triangles": vertex A's
@@ -318,7 +325,7 @@ bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeS
     DVec3 o(ref), normal(n);
     double denominator = dot(direction, normal);
     if (denominator == 0) return false;
-    double distance = dot(DVec3(tri.v0) - o, normal) / denominator;
+    double distance = dot(DVec3(tri.geometry.v0) - o, normal) / denominator;
     if (!(distance > 0)) return false;
     out->p = (o + direction * distance).toVec3();
     out->n = n;
@@ -326,12 +333,12 @@ bool sampleTriangle(const TriangleGeometry &tri, const Vec3 &ref, Vec2 u, ShapeS
     return std::isfinite(out->pdf);
 }
 
-Float triangleSamplePdf(const TriangleGeometry &tri, const Vec3 &ref, const Vec3 &point) {
+Float triangleSamplePdf(const SampledTriangle &tri, const Vec3 &ref, const Vec3 &point) {
     if (!triangleSubtendsLittle(tri, ref)) {
-        double solidAngle = sphericalTriangleToSample(TriangleCorners(tri, ref));
+        double solidAngle = sphericalTriangleToSample(TriangleCorners(tri.geometry, ref));
         if (solidAngle > 0) return Float(1 / solidAngle);
     }
-    return areaToSolidAngle(ref, point, tri.geometricNormal(), triangleArea(tri));
+    return areaToSolidAngle(ref, point, tri.normal, tri.area);
 }
 
 // --- rectangle --------------------------------------------------------------

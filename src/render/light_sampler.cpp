@@ -70,11 +70,13 @@ LightSampler::LightSampler(const Scene &scene) : scene_(&scene) {
     for (size_t i = 0; i < scene.triangles.size(); ++i) {
         const Material &m = scene.materials[size_t(scene.triangleShading[i].material)];
         if (claimed[i] || !m.isEmissive()) continue;
-        const TriangleGeometry &t = scene.triangles[i];
+        SampledTriangle t(scene.triangles[i]);
         size_t before = emitters_.size();
-        add(Kind::Triangle, uint32_t(i), m.emission,
-            surfaceBounds(t.bounds(), t.geometricNormal(), 1, Float(0.5) * length(cross(t.e1, t.e2)), m.emission));
-        if (emitters_.size() > before) triangleLight_[i] = int32_t(before);
+        add(Kind::Triangle, uint32_t(triangles_.size()), m.emission,
+            surfaceBounds(t.geometry.bounds(), t.normal, 1, t.area, m.emission));
+        if (emitters_.size() == before) continue;
+        triangles_.push_back(t);
+        triangleLight_[i] = int32_t(before);
     }
     for (size_t i = 0; i < scene.spheres.size(); ++i) {
         const Sphere &s = scene.spheres[i];
@@ -121,7 +123,7 @@ bool LightSampler::sample(const Vec3 &p, const Vec3 &n, Float uLight, Vec2 uPoin
     ShapeSample s;
     bool sampled = false;
     switch (e.kind) {
-    case Kind::Triangle: sampled = sampleTriangle(scene_->triangles[e.index], p, uPoint, &s); break;
+    case Kind::Triangle: sampled = sampleTriangle(triangles_[e.index], p, uPoint, &s); break;
     case Kind::Rectangle: sampled = sampleRectangle(rectangles_[e.index], p, uPoint, &s); break;
     case Kind::Sphere: sampled = sampleSphere(scene_->spheres[e.index], p, uPoint, &s); break;
     case Kind::Cylinder: sampled = sampleCylinder(scene_->cylinders[e.index], p, uPoint, &s); break;
@@ -144,7 +146,7 @@ bool LightSampler::sample(const Vec3 &p, const Vec3 &n, Float uLight, Vec2 uPoin
 
 Float LightSampler::pointPdf(const Emitter &e, const Vec3 &p, const Vec3 &lightPoint, const Vec3 &lightNormal) const {
     switch (e.kind) {
-    case Kind::Triangle: return triangleSamplePdf(scene_->triangles[e.index], p, lightPoint);
+    case Kind::Triangle: return triangleSamplePdf(triangles_[e.index], p, lightPoint);
     case Kind::Rectangle: return rectangleSamplePdf(rectangles_[e.index], p, lightPoint);
     case Kind::Sphere: return sphereSamplePdf(scene_->spheres[e.index], p, lightPoint);
     case Kind::Cylinder: return cylinderSamplePdf(scene_->cylinders[e.index], p, lightPoint, lightNormal);

@@ -134,14 +134,18 @@ TEST(TriangleSampling, SphericalAndAreaMatchTheirPdf) {
     Vec3 ref(0.1f, 0.2f, 0.3f);
     EXPECT_GT(sphericalTriangleArea(big, ref), 0.5) << "the big triangle must take the spherical path";
     EXPECT_LT(sphericalTriangleArea(small, ref), 1e-4) << "the small one the area path";
-    expectAreaSamplesConsistent([&](Vec2 u, ShapeSample *out) { return sampleTriangle(small, ref, u, out); },
-                                [&](const Vec3 &p) { return triangleSamplePdf(small, ref, p); }, small);
-    for (const TriangleGeometry &tri : {big, medium}) {
-        Vec3 centre = tri.v0 + (tri.e1 + tri.e2) / 3;
+    SampledTriangle smallLight(small);
+    EXPECT_NEAR(smallLight.area, 0.5f * 0.005f * 0.004f, 1e-9);
+    EXPECT_NEAR(smallLight.normal.y, -1, 1e-6) << "winding v0 -> v1 -> v2 seen from below";
+    expectAreaSamplesConsistent([&](Vec2 u, ShapeSample *out) { return sampleTriangle(smallLight, ref, u, out); },
+                                [&](const Vec3 &p) { return triangleSamplePdf(smallLight, ref, p); }, small);
+    for (const TriangleGeometry &geometry : {big, medium}) {
+        SampledTriangle tri(geometry);
+        Vec3 centre = geometry.v0 + (geometry.e1 + geometry.e2) / 3;
         chi2::Result r = chi2::test(
             chi2::Frame::around(normalize(centre - ref)),
             shapeSampler([&](Vec2 u, ShapeSample *out) { return sampleTriangle(tri, ref, u, out); }, ref),
-            nearestPointDensity([&](const Ray &ray, Vec3 *p) { return hitTriangle(tri, ray, p); },
+            nearestPointDensity([&](const Ray &ray, Vec3 *p) { return hitTriangle(geometry, ray, p); },
                                 [&](const Vec3 &p) { return triangleSamplePdf(tri, ref, p); }, ref),
             {}, chi2Options());
         expectPasses(r);

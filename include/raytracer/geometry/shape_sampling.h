@@ -29,9 +29,16 @@ Float cylinderSamplePdf(const Cylinder &cylinder, const Vec3 &ref, const Vec3 &p
 
 // Triangle: uniform over the spherical triangle it subtends (Arvo 1995)
 // when that solid angle is neither tiny nor huge (where the spherical
-// construction loses precision), else uniform over its area.
-bool sampleTriangle(const TriangleGeometry &triangle, const Vec3 &ref, Vec2 u, ShapeSample *out);
-Float triangleSamplePdf(const TriangleGeometry &triangle, const Vec3 &ref, const Vec3 &point);
+// construction loses precision), else uniform over its area. The samplers
+// take it with its unit winding normal and area computed once.
+struct SampledTriangle {
+    TriangleGeometry geometry;
+    Vec3 normal;
+    Float area = 0;
+    explicit SampledTriangle(const TriangleGeometry &triangle);
+};
+bool sampleTriangle(const SampledTriangle &triangle, const Vec3 &ref, Vec2 u, ShapeSample *out);
+Float triangleSamplePdf(const SampledTriangle &triangle, const Vec3 &ref, const Vec3 &point);
 
 // Rectangle with corner `corner` and perpendicular edges ex, ey: uniform
 // over the spherical rectangle it subtends (Urena et al. 2013, "An

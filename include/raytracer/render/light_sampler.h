@@ -48,7 +48,7 @@ private:
     enum class Kind : uint8_t { Point, Triangle, Rectangle, Sphere, Cylinder };
     struct Emitter {
         Kind kind;
-        uint32_t index;  // into the scene's arrays, or points_ / rectangles_
+        uint32_t index;  // into points_, rectangles_, triangles_ or the scene's spheres and cylinders
         Color radiance;  // emitted radiance (point lights: intensity)
     };
     void add(Kind kind, uint32_t index, const Color &radiance, const LightBounds &bounds);
@@ -59,6 +59,7 @@ private:
     std::vector<LightBounds> bounds_;
     std::vector<Vec3> points_;
     std::vector<Rectangle> rectangles_;
+    std::vector<SampledTriangle> triangles_;
     LightBvh bvh_;
     // Primitive index -> light, -1 where none.
     std::vector<int32_t> triangleLight_, sphereLight_, cylinderLight_;
