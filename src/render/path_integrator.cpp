@@ -185,8 +185,12 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
                     Vec3 span = ls.position - start;
                     Float spanLength = length(span);
                     ++context.rays;
-                    Color visible =
-                        scene.transmittance(Ray{start, span / spanLength}, spanLength * (1 - Float(1e-4)), true);
+                    // Into a subsurface material (its geometric normal points
+                    // out), the light crosses its medium from the start.
+                    const Material *startMedium =
+                        m.hasSubsurface() && dot(ls.wi, si.geometricNormal) < 0 ? &m : nullptr;
+                    Color visible = scene.transmittance(Ray{start, span / spanLength},
+                                                        spanLength * (1 - Float(1e-4)), true, startMedium);
                     if (!isBlack(visible)) {
                         Float weight = ls.delta ? 1 : powerHeuristic(ls.pdf, bsdfPdf);
                         result += throughput * f * visible * ls.radiance * (weight / ls.pdf);

@@ -86,8 +86,15 @@ int Scene::primitiveMaterial(uint32_t id) const {
     return 0;
 }
 
-Color Scene::transmittance(const Ray &ray, Float tMax, bool media) const {
-    if (!hasTranslucent_) return occluded(ray, tMax) ? Color(0) : Color(1);
+Color Scene::transmittance(const Ray &ray, Float tMax, bool media, const Material *startMedium) const {
+    if (!media) startMedium = nullptr;
+    auto absorbed = [](const Material &m, Float distance) { return exp(-(m.sigmaA + m.sigmaS) * distance); };
+    if (!hasTranslucent_) {
+        // Every surface is opaque: the light passes only if none is in the
+        // way, and then never leaves the medium it started in.
+        if (occluded(ray, tMax)) return Color(0);
+        return startMedium ? absorbed(*startMedium, tMax) : Color(1);
+    }
     // Most shadow rays meet an opaque surface: find that with the early-exit
     // query first, ignoring translucent surfaces.
     auto opaque = [this](uint32_t id) { return materials[size_t(primitiveMaterial(id))].opacity >= 1; };
@@ -105,11 +112,11 @@ Color Scene::transmittance(const Ray &ray, Float tMax, bool media) const {
     Ray walk = ray;
     Float remaining = tMax, travelled = 0;
     // The subsurface material the ray went into, and where.
-    const Material *medium = nullptr;
+    const Material *medium = startMedium;
     Float entered = 0;
     auto leaveMedium = [&](Float at) {
         if (!medium) return;
-        result *= exp(-(medium->sigmaA + medium->sigmaS) * (at - entered));
+        result *= absorbed(*medium, at - entered);
         medium = nullptr;
     };
     for (int crossings = 0; crossings < kMaxTransparentCrossings; ++crossings) {

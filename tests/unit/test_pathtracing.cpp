@@ -308,5 +308,68 @@ TEST(PathTracing, PartlyOpaqueSubsurfaceAbsorbsLightSamplesToo) {
     EXPECT_NEAR(partly, 0.02617, 0.03 * 0.02617);
 }
 
+// A light sample from a point of a rough subsurface material's surface
+// that refracts inward crosses its medium from the start: the shadow ray
+// begins inside it. It used to pass unabsorbed, so a sphere whose medium
+// absorbs all light (exp(-50 d)) glowed with a light inside it (0.26 at its
+// centre) or, at opacity 0.5, with one hidden behind it (0.38); and in a
+// furnace its light-sampled box gave 6% more than the same box as a
+// background, which only BSDF paths reach.
+TEST(PathTracing, LightSamplesIntoASubsurfaceSurfaceCrossItsMedium) {
+    auto centreMean = [](const std::string &sphereMedium, const std::string &lights, const std::string &background,
+                         const std::string &opacity = "0.5") {
+        Scene scene = loadSceneFromString(
+            R"({"rendermode": "pathtracing", "nbounces": 8,
+          "camera": {"width": 16, "height": 16, "position": [0, 0, -3], "lookAt": [0, 0, 0], "upVector": [0, 1, 0], "fov": 30},
+          "scene": {"backgroundcolor": )" + background + R"(, "shapes": [
+          {"type": "sphere", "center": [0, 0, 0], "radius": 0.6, "material": {"refractiveindex": 1.5, "roughness": 0.3, )" +
+                sphereMedium + R"(, "opacity": )" + opacity + "}}" + lights + "]}}",
+            "subsurface.json", ".");
+        RgbImage image = renderScene(scene, 1024);
+        double sum = 0;
+        int count = 0;
+        for (int y = 6; y < 10; ++y)
+            for (int x = 6; x < 10; ++x)
+                for (int c = 0; c < 3; ++c, ++count) sum += image.pixels[size_t((y * image.width + x) * 3 + c)];
+        return sum / count;
+    };
+    // Only the light behind the sphere, which nothing crosses the medium to reach.
+    const std::string behind =
+        R"(, {"type": "sphere", "center": [0, 0, 2], "radius": 0.3, "material": {"kd": 0, "emission": [10, 10, 10]}})";
+    EXPECT_LT(centreMean(R"("sigma_a": 50, "sigma_s": 0.001)", behind, "[0, 0, 0]"), 1e-4);
+    // A bulb inside an opaque one (no surface of the scene is translucent).
+    const std::string inside =
+        R"(, {"type": "sphere", "center": [0, 0, 0], "radius": 0.3, "material": {"kd": 0, "emission": [10, 10, 10]}})";
+    EXPECT_LT(centreMean(R"("sigma_a": 50, "sigma_s": 0.001)", inside, "[0, 0, 0]", "1"), 1e-4);
+
+    // A closed box of emissive triangles facing in, radiance 1, against a
+    // background of radiance 1 and no lights: the same light field.
+    std::string box;
+    const Float h = 5;
+    for (int axis = 0; axis < 3; ++axis) {
+        for (Float side : {-h, h}) {
+            int a = (axis + 1) % 3, b = (axis + 2) % 3;
+            auto corner = [&](Float u, Float v) {
+                Vec3 p;
+                p[axis] = side;
+                p[a] = u;
+                p[b] = v;
+                return "[" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) + "]";
+            };
+            // Counter-clockwise seen from inside.
+            std::string q[4] = {corner(-h, -h), corner(h, -h), corner(h, h), corner(-h, h)};
+            if (side > 0) std::swap(q[1], q[3]);
+            for (int t = 0; t < 2; ++t)
+                box += R"(, {"type": "triangle", "v0": )" + q[0] + R"(, "v1": )" + q[1 + t] + R"(, "v2": )" + q[2 + t] +
+                       R"(, "material": {"kd": 0, "emission": [1, 1, 1]}})";
+        }
+    }
+    const std::string medium = R"("sigma_a": 4, "sigma_s": 0.5)";
+    const double background = centreMean(medium, "", "[1, 1, 1]");
+    const double lit = centreMean(medium, box, "[0, 0, 0]");
+    ASSERT_GT(background, 0.02);
+    EXPECT_NEAR(lit / background, 1, 0.02) << "box of lights " << lit << ", background " << background;
+}
+
 }  // namespace
 }  // namespace rt

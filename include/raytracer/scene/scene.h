@@ -90,9 +90,12 @@ public:
     // surfaces with opacity < 1 (tinted by transmissionfilter); 0 if an
     // opaque surface is in the way, or past kMaxTransparentCrossings. With
     // `media`, the stretches inside a subsurface material (entered through
-    // its surface along the ray) also absorb and scatter away
-    // exp(-(sigma_a + sigma_s) d), as the path tracer's random walk does.
-    Color transmittance(const Ray &ray, Float tMax, bool media = false) const;
+    // its surface along the ray, or from the start inside `startMedium`: a
+    // ray leaving a point of its surface inward) also absorb and scatter
+    // away exp(-(sigma_a + sigma_s) d), as the path tracer's random walk
+    // does.
+    Color transmittance(const Ray &ray, Float tMax, bool media = false,
+                        const Material *startMedium = nullptr) const;
     // The most surfaces of opacity < 1 one shadow ray crosses, and one path
     // passes straight through.
     static constexpr int kMaxTransparentCrossings = 1024;
