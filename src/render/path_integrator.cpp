@@ -181,14 +181,16 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
                 Float bsdfPdf;
                 Color f = bsdf.evalWithPdf(ls.wi, &bsdfPdf);
                 if (!isBlack(f)) {
-                    Vec3 start = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, ls.wi);
+                    Vec3 start = si.shadowRayOrigin(ls.wi);
                     Vec3 span = ls.position - start;
                     Float spanLength = length(span);
                     ++context.rays;
-                    // Into a subsurface material (its geometric normal points
-                    // out), the light crosses its medium from the start.
-                    const Material *startMedium =
-                        m.hasSubsurface() && dot(ls.wi, si.geometricNormal) < 0 ? &m : nullptr;
+                    // The light crosses from the start the medium the path
+                    // would be in along ls.wi: a subsurface material's own when
+                    // it goes into it (its geometric normal points out), else
+                    // the one this path is walking in.
+                    const Material *startMedium = medium;
+                    if (m.hasSubsurface()) startMedium = dot(ls.wi, si.geometricNormal) < 0 ? &m : nullptr;
                     Color visible = scene.transmittance(Ray{start, span / spanLength},
                                                         spanLength * (1 - Float(1e-4)), true, startMedium);
                     if (!isBlack(visible)) {

@@ -55,8 +55,7 @@ bool PhongIntegrator::shadowQuery(const Shading &s, const Vec3 &lightPosition, c
     toLight = toLight * inverseSqrt(distance2);
     *unshadowed = blinnPhong(*s.material, s.albedo, s.n, s.view, toLight, intensity);
     if (isBlack(*unshadowed)) return false;
-    // The shadow ray leaves from the (possibly lifted) shadow origin.
-    Vec3 shadowStart = offsetRayOrigin(si.shadowOrigin, si.geometricNormal, toLight);
+    Vec3 shadowStart = si.shadowRayOrigin(toLight);
     Vec3 toLightFromStart = lightPosition - shadowStart;
     Float inverseShadowDistance = inverseSqrt(lengthSquared(toLightFromStart));
     Float shadowDistance = lengthSquared(toLightFromStart) * inverseShadowDistance;

@@ -3,6 +3,7 @@
 // where the spec's (u, v) convention puts them.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -233,6 +234,63 @@ TEST_F(MeshSceneTest, MeshErrorsNameTheFileAndLine) {
         FAIL() << "no error";
     } catch (const InputError &e) {
         EXPECT_NE(std::string(e.what()).find("missing_texture.png"), std::string::npos) << e.what();
+    }
+}
+
+// A closed sphere mesh seen and lit from inside, against its winding
+// normals. Shadow rays from a smooth mesh start at the point lifted along
+// the shading normals (Hanika 2021), which lies on the winding normal's
+// side: from there a ray toward a light on the other side hit the surface
+// itself, and the smooth sphere came out black in both modes.
+TEST_F(MeshSceneTest, SmoothMeshLitFromInsideIsNotSelfShadowed) {
+    auto sphereObj = [](bool smooth) {
+        const int rings = 12, segments = 24;
+        std::string obj;
+        for (int i = 0; i <= rings; ++i) {
+            for (int j = 0; j < segments; ++j) {
+                double theta = kPi * i / rings, phi = 2 * kPi * j / segments;
+                std::string d = std::to_string(std::sin(theta) * std::cos(phi)) + " " + std::to_string(std::cos(theta)) +
+                                " " + std::to_string(std::sin(theta) * std::sin(phi));
+                obj += "v " + d + "\n";
+                if (smooth) obj += "vn " + d + "\n";
+            }
+        }
+        auto corner = [&](int i, int j) {
+            std::string k = std::to_string(i * segments + j % segments + 1);
+            return smooth ? k + "//" + k : k;
+        };
+        // Wound so that the winding normals point out.
+        for (int i = 0; i < rings; ++i)
+            for (int j = 0; j < segments; ++j)
+                obj += "f " + corner(i, j) + " " + corner(i, j + 1) + " " + corner(i + 1, j + 1) + " " +
+                       corner(i + 1, j) + "\n";
+        return obj;
+    };
+    write("flat.obj", sphereObj(false));
+    write("smooth.obj", sphereObj(true));
+    for (const char *mode : {"phong", "pathtracing"}) {
+        double mean[2] = {};
+        for (int smooth = 0; smooth < 2; ++smooth) {
+            Scene scene = load(std::string(R"({"rendermode": ")") + mode + R"(", "nbounces": 1,
+                "camera": {"width": 24, "height": 24, "position": [0, 0, -0.3], "lookAt": [0, 0, 1], "upVector": [0, 1, 0], "fov": 60},
+                "scene": {"backgroundcolor": [0, 0, 0], "ambientlight": [0, 0, 0],
+                  "lightsources": [{"type": "pointlight", "position": [0, 0.3, 0], "intensity": [1, 1, 1]}],
+                  "shapes": [{"type": "mesh", "filename": ")" +
+                                     (smooth ? "smooth.obj" : "flat.obj") +
+                                     R"(", "material": {"kd": 0.8, "ks": 0, "diffusecolor": [1, 1, 1]}}]}})");
+            ASSERT_EQ(scene.triangleShading[0].hasVertexNormals, smooth == 1);
+            for (const TriangleGeometry &t : scene.triangles)  // winding normals out (poles: degenerate)
+                ASSERT_GE(dot(cross(t.e1, t.e2), t.v0 + (t.e1 + t.e2) / 3), -1e-6);
+            auto integrator = makeIntegrator(scene);
+            RenderOptions options;
+            options.samplesPerPixel = 16;
+            RgbImage image = rt::render(scene, *integrator, options, nullptr);
+            for (float v : image.pixels) mean[smooth] += v;
+            mean[smooth] /= double(image.pixels.size());
+        }
+        ASSERT_GT(mean[0], 0.05) << mode;
+        // Only the shading normals differ (the mesh is fine enough for 1%).
+        EXPECT_NEAR(mean[1] / mean[0], 1, 0.02) << mode << ": flat " << mean[0] << ", smooth " << mean[1];
     }
 }
 

@@ -314,7 +314,8 @@ TEST(PathTracing, PartlyOpaqueSubsurfaceAbsorbsLightSamplesToo) {
 // absorbs all light (exp(-50 d)) glowed with a light inside it (0.26 at its
 // centre) or, at opacity 0.5, with one hidden behind it (0.38); and in a
 // furnace its light-sampled box gave 6% more than the same box as a
-// background, which only BSDF paths reach.
+// background, which only BSDF paths reach. The same holds for light samples
+// from a surface inside the medium.
 TEST(PathTracing, LightSamplesIntoASubsurfaceSurfaceCrossItsMedium) {
     auto centreMean = [](const std::string &sphereMedium, const std::string &lights, const std::string &background,
                          const std::string &opacity = "0.5") {
@@ -369,6 +370,16 @@ TEST(PathTracing, LightSamplesIntoASubsurfaceSurfaceCrossItsMedium) {
     const double lit = centreMean(medium, box, "[0, 0, 0]");
     ASSERT_GT(background, 0.02);
     EXPECT_NEAR(lit / background, 1, 0.02) << "box of lights " << lit << ", background " << background;
+
+    // A diffuse ball inside the medium: its light samples start in the
+    // medium the path is walking in (they gave 1.06x).
+    const std::string ball =
+        R"(, {"type": "sphere", "center": [0, 0, 0], "radius": 0.3, "material": {"kd": 1, "diffusecolor": [0.8, 0.8, 0.8]}})";
+    const std::string thinner = R"("sigma_a": 2, "sigma_s": 0.5)";
+    const double ballBackground = centreMean(thinner, ball, "[1, 1, 1]");
+    const double ballLit = centreMean(thinner, ball + box, "[0, 0, 0]");
+    ASSERT_GT(ballBackground, 0.02);
+    EXPECT_NEAR(ballLit / ballBackground, 1, 0.02) << "box of lights " << ballLit << ", background " << ballBackground;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "raytracer/accel/bvh.h"
+#include "raytracer/core/ray.h"
 #include "raytracer/geometry/cylinder.h"
 #include "raytracer/geometry/hit.h"
 #include "raytracer/geometry/sphere.h"
@@ -48,12 +49,20 @@ struct SurfaceInteraction {
     Vec3 p;
     Vec3 geometricNormal;  // outward (spheres, cylinders) or by winding (triangles)
     Vec3 shadingNormal;    // unit; interpolated for smooth meshes, same side as geometricNormal
-    Vec3 shadowOrigin;     // where shadow rays start (p, or p lifted on smooth meshes)
+    Vec3 shadowOrigin;     // p, or on smooth meshes p lifted toward geometricNormal
     int material = 0;
     // Which primitive and where on it, for the texture coordinates, which
     // are computed only when a texture needs them (textureCoordinates).
     uint32_t primitive = 0;
     Float b1 = 0, b2 = 0;
+
+    // Where a shadow ray toward `direction` starts, just off the surface:
+    // from shadowOrigin on the side geometricNormal points to, from p on
+    // the other, where the lifted point lies behind the surface and the ray
+    // would hit it (a smooth sphere seen and lit from inside came out black).
+    Vec3 shadowRayOrigin(const Vec3 &direction) const {
+        return offsetRayOrigin(dot(direction, geometricNormal) < 0 ? p : shadowOrigin, geometricNormal, direction);
+    }
 };
 
 class Scene {
