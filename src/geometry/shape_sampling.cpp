@@ -36,9 +36,10 @@ double safeSqrt(double v) { return std::sqrt(std::max(0.0, v)); }
 Float areaToSolidAngle(const Vec3 &ref, const Vec3 &point, const Vec3 &normal, Float area) {
     Vec3 w = point - ref;
     Float d2 = lengthSquared(w);
-    // cos = |n . w| / d, so d^2 / (cos A) = d^3 / (|n . w| A).
+    // cos = |n . w| / d, so d^2 / (cos A) = d^3 / (|n . w| A), divided
+    // before the last factor d so as not to overflow before the density.
     Float projected = std::abs(dot(normal, w)) * area;
-    return d2 > 0 && projected > 0 ? d2 * std::sqrt(d2) / projected : 0;
+    return d2 > 0 && projected > 0 ? d2 / projected * std::sqrt(d2) : 0;
 }
 
 bool finishAreaSample(const Vec3 &ref, const Vec3 &p, const Vec3 &n, Float area, ShapeSample *out) {

@@ -23,8 +23,6 @@ struct LightBounds {
     Float phi = 0;
     Float cosThetaO = 1;
     Float cosThetaE = 1;
-    bool twoSided = false;
-
 };
 
 // The bounds of two groups together (the cone union of pbrt-v4 3.9.3).
@@ -57,9 +55,6 @@ private:
         Float centreX[kWidth], centreY[kWidth], centreZ[kWidth], radius[kWidth];
         Float wX[kWidth], wY[kWidth], wZ[kWidth], phi[kWidth];
         Float cosThetaO[kWidth], sinThetaO[kWidth], cosThetaE[kWidth];
-        // ANDed onto the cosine to the cone's axis: clears the sign bit of a
-        // two-sided lane (0x7fffffff), keeps every bit of a one-sided one.
-        uint32_t signMask[kWidth];
         Float inverseRadius2[kWidth];  // 1 / radius^2: infinite for a point
         // A light (kLeaf set) or a node index.
         uint32_t child[kWidth];
