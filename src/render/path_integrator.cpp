@@ -162,9 +162,11 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
 
         // Every surface vertex draws the same dimensions in the same order,
         // used or not, so that each decision keeps its own well-spread
-        // dimensions in a low-discrepancy sampler.
-        Float uLight = context.get1D();
-        Vec2 uLightPoint = context.get2D();
+        // dimensions in a low-discrepancy sampler. A scene without lights
+        // (lit by its background) draws none for them.
+        const bool hasLights = !lights_->empty();
+        Float uLight = hasLights ? context.get1D() : 0;
+        Vec2 uLightPoint = hasLights ? context.get2D() : Vec2(0, 0);
         Float uLobe = context.get1D();
         Vec2 uDirection = context.get2D();
         Float uRoulette = context.get1D();
