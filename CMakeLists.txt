@@ -132,6 +132,23 @@ endif()
 add_executable(raytracer src/main.cpp)
 target_link_libraries(raytracer PRIVATE raytracer_lib)
 
+# The linker writes a binary in small pieces, and until the kernel evicts
+# them its page cache holds them as small pages, whose code runs slower (on
+# an AMD CPU the TLB merges only contiguous pages). On this project's VM
+# (EPYC Zen 2, Linux 6.18, ext4) a freshly linked raytracer took 703 ms on
+# cornell_specular at 32 spp and a byte-identical copy of it 600 ms, as did
+# the linked file itself once the page cache was dropped. So each timed
+# program is rewritten in one sequential copy after linking: the binary a
+# user runs straight after `make` is the fast one, and `make bench` compares
+# like with like.
+function(rt_rewrite_after_link target)
+  add_custom_command(TARGET ${target} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:${target}> $<TARGET_FILE:${target}>.copy
+    COMMAND ${CMAKE_COMMAND} -E rename $<TARGET_FILE:${target}>.copy $<TARGET_FILE:${target}>
+    VERBATIM)
+endfunction()
+rt_rewrite_after_link(raytracer)
+
 # Image comparison tool used by the tests, `make testsuite` and by hand.
 add_executable(imgdiff src/tools/imgdiff.cpp)
 target_link_libraries(imgdiff PRIVATE raytracer_lib)

@@ -7,6 +7,7 @@ target_link_libraries(rt_bench_rays PUBLIC raytracer_lib)
 
 add_executable(ray_bench ray_bench.cpp)
 target_link_libraries(ray_bench PRIVATE rt_bench_rays)
+rt_rewrite_after_link(ray_bench)
 
 # Writes the displaced subdivided spheres that meshes.sh benchmarks.
 add_executable(make_sphere_mesh make_sphere_mesh.cpp)
@@ -16,4 +17,5 @@ find_package(embree 3 QUIET)
 if(embree_FOUND)
   add_executable(embree_bench embree_bench.cpp)
   target_link_libraries(embree_bench PRIVATE rt_bench_rays embree)
+  rt_rewrite_after_link(embree_bench)
 endif()
