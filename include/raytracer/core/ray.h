@@ -15,7 +15,8 @@ struct Ray {
 // Origin for a ray leaving point p on the side of `side` (a normal pointing
 // into the half-space the ray travels into). The offset grows with the
 // magnitude of p, because float rounding of p and of the hit distance does.
-inline Vec3 offsetRayOrigin(const Vec3 &p, const Vec3 &geometricNormal, const Vec3 &side) {
+// Forced inline: GCC kept one out-of-line copy, 1% of a Cornell box's time.
+[[gnu::always_inline]] inline Vec3 offsetRayOrigin(const Vec3 &p, const Vec3 &geometricNormal, const Vec3 &side) {
     constexpr Float kRelative = Float(2e-5);
     constexpr Float kAbsolute = Float(1e-6);
     Float scale = kRelative * maxComponent(abs(p)) + kAbsolute;
