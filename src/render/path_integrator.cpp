@@ -53,6 +53,15 @@ Vec3 sampleHenyeyGreenstein(const Vec3 &d, Float g, Float u1, Float u2) {
 
 Float average(const Color &c) { return (c.x + c.y + c.z) / 3; }
 
+// The medium a ray leaving a surface of m along w travels in: m's own into a
+// subsurface material (its geometric normal points out), none out of one,
+// and through any other surface the one the path was in.
+const Material *mediumAlong(const Material *current, const Material &m, const SurfaceInteraction &si,
+                            const Vec3 &w) {
+    if (!m.hasSubsurface()) return current;
+    return dot(w, si.geometricNormal) < 0 ? &m : nullptr;
+}
+
 }  // namespace
 
 PathIntegrator::PathIntegrator(const Scene &scene) : lights_(std::make_unique<LightSampler>(scene)) {}
@@ -187,14 +196,11 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
                     Vec3 span = ls.position - start;
                     Float spanLength = length(span);
                     ++context.rays;
-                    // The light crosses from the start the medium the path
-                    // would be in along ls.wi: a subsurface material's own when
-                    // it goes into it (its geometric normal points out), else
-                    // the one this path is walking in.
-                    const Material *startMedium = medium;
-                    if (m.hasSubsurface()) startMedium = dot(ls.wi, si.geometricNormal) < 0 ? &m : nullptr;
+                    // The light crosses from its start the medium a path
+                    // along ls.wi would be in.
                     Color visible = scene.transmittance(Ray{start, span / spanLength},
-                                                        spanLength * (1 - Float(1e-4)), true, startMedium);
+                                                        spanLength * (1 - Float(1e-4)), true,
+                                                        mediumAlong(medium, m, si, ls.wi));
                     if (!isBlack(visible)) {
                         Float weight = ls.delta ? 1 : powerHeuristic(ls.pdf, bsdfPdf);
                         result += throughput * f * visible * ls.radiance * (weight / ls.pdf);
@@ -211,7 +217,7 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
         if (isBlack(throughput)) break;
         // Crossing into a subsurface material starts a medium walk;
         // leaving it (or reflecting off it from outside) ends one.
-        if (m.hasSubsurface()) medium = dot(bs.wi, si.geometricNormal) < 0 ? &m : nullptr;
+        medium = mediumAlong(medium, m, si, bs.wi);
         // A pass-through keeps the last scattering vertex: its light sample
         // already reached an emitter behind this surface through
         // transmittance(), so an emitter this ray hits is MIS-weighted
