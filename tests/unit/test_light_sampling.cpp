@@ -354,6 +354,46 @@ TEST(LightBvh, NeverZeroForALightThatCanReachThePoint) {
     EXPECT_EQ(two.pmf(Vec3(0.5f, 1, 0.5f), Vec3(0), 1), 1);
 }
 
+// Lights with one normal each (triangles) are weighed by planes instead of
+// angles: the weight must still be non-zero wherever some point of the
+// light's box has p in front of it, from near and far, with and without a
+// normal at p, alone (20: weighed one by one) and in a tree (300).
+TEST(LightBvh, OneSidedLightsAreNeverZeroWhereTheyFaceThePoint) {
+    for (int count : {20, 300}) {
+        std::vector<LightBounds> lights;
+        std::mt19937 rng(31);
+        std::uniform_real_distribution<float> u(-1, 1);
+        for (int i = 0; i < count; ++i) {
+            LightBounds b;
+            Vec3 c(2 * u(rng), 2 * u(rng), 2 * u(rng));
+            b.bounds.extend(c - Vec3(Float(0.1), Float(0.2), Float(0.05)) * (u(rng) + Float(1.1)));
+            b.bounds.extend(c + Vec3(Float(0.1), Float(0.05), Float(0.2)) * (u(rng) + Float(1.1)));
+            b.w = normalize(Vec3(u(rng), u(rng), u(rng)) + Vec3(0, 0, Float(0.01)));
+            b.cosThetaO = 1;
+            b.cosThetaE = 0;
+            b.phi = Float(0.1) + (u(rng) + 1);
+            lights.push_back(b);
+        }
+        LightBvh bvh(lights);
+        int facing = 0;
+        for (int trial = 0; trial < 400; ++trial) {
+            Float scale = trial % 4 == 0 ? Float(0.3) : Float(3);
+            Vec3 p(scale * u(rng), scale * u(rng), scale * u(rng));
+            Vec3 n = trial % 2 ? Vec3(0) : normalize(Vec3(u(rng), u(rng), u(rng)));
+            for (uint32_t i = 0; i < lights.size(); ++i) {
+                const Aabb &box = lights[i].bounds;
+                // The box corner farthest behind p along w faces p most.
+                Vec3 q(lights[i].w.x < 0 ? box.hi.x : box.lo.x, lights[i].w.y < 0 ? box.hi.y : box.lo.y,
+                       lights[i].w.z < 0 ? box.hi.z : box.lo.z);
+                if (!(dot(lights[i].w, p - q) > Float(1e-4))) continue;
+                ++facing;
+                ASSERT_GT(bvh.pmf(p, n, i), 0) << count << " lights, light " << i << ", trial " << trial;
+            }
+        }
+        EXPECT_GT(facing, 1000);
+    }
+}
+
 TEST(LightBvh, HundredThousandLightsStayShallow) {
     std::vector<LightBounds> lights = randomLights(100000, 21);
     LightBvh bvh(lights);

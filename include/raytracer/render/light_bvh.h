@@ -60,6 +60,10 @@ private:
         // A light (kLeaf set) or a node index.
         uint32_t child[kWidth];
         uint32_t parent = kNone;  // node * kWidth + lane in it; kNone at the root
+        // Every used lane one-sided with a single normal (cos thetaO = 1,
+        // cos thetaE = 0: triangles, rectangles, groups of coplanar ones):
+        // importances() then takes narrowImportances()'s shorter way.
+        bool narrow = true;
         void set(int lane, const LightBounds &bounds, uint32_t child);
     };
     // Up to this many lights are not grouped: each is weighed by its own
@@ -76,6 +80,8 @@ private:
     // The importance of each lane of `node` at p (Conty Estevez and Kulla
     // 2018, section 4.1); unused lanes give 0.
     static void importances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
+    // importances() for a narrow node.
+    static void narrowImportances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
     // The importances and their running sums (sums[kWidth - 1] the total).
     static void runningSums(const Node &node, const Vec3 &p, const Vec3 &n, Float *importance, Float *sums);
     // The lane whose stretch of the running sums holds target.
@@ -96,6 +102,8 @@ private:
     std::vector<Node> nodes_;  // root at 0
     // Per light: node * kWidth + lane where it is a child.
     std::vector<uint32_t> place_;
+    // Flat: the light in each lane of nodes_, narrow lights first.
+    std::vector<uint32_t> flatOrder_;
     bool single_ = false;  // one light: it is always chosen
     bool flat_ = false;    // at most kFlatLights: no hierarchy (buildFlat)
     int depth_ = 0;
