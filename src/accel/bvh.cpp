@@ -1,6 +1,7 @@
 #include "raytracer/accel/bvh.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 
@@ -21,12 +22,33 @@ void toFloatBox(const Aabb &b, BuildPrimitive *p) {
 // leaf's triangles into packets (or its other primitives' ids into a list).
 class Collapser {
 public:
-    Collapser(const std::vector<BinaryNode> &tree, const std::vector<BuildPrimitive> &prims,
+    Collapser(std::vector<BinaryNode> &tree, std::vector<BuildPrimitive> &prims,
               const std::vector<TriangleGeometry> &triangles, const std::vector<uint32_t> &triangleIds,
               const std::vector<uint32_t> &otherIds, std::vector<WideNode> *nodes,
               std::vector<TrianglePacket> *packets, std::vector<uint32_t> *otherList)
         : tree_(tree), prims_(prims), triangles_(triangles), triangleIds_(triangleIds), otherIds_(otherIds),
           nodes_(*nodes), packets_(*packets), otherList_(*otherList) {}
+
+    // Splits triangle leaves into the slots a wide node leaves empty. The
+    // SAH build stops at leaves of up to kMaxLeafSize triangles because a
+    // binary split costs a node visit; in a wide node with room to spare the
+    // two halves are siblings and the split costs no visit at all, only
+    // tighter boxes: fewer packets tested. A small scene's root then holds
+    // a leaf a wall (a Cornell box: 12% faster renders) or a few faces of
+    // a lamp (emissive_mesh: 6%); a large mesh's bottom nodes fill up
+    // (1.5M triangles: 1-3% more rays a second, 4% more memory, 25% more
+    // build time). Run before count() and run().
+    void refine() {
+        const BinaryNode &root = tree_[0];
+        quarterPackets_ = true;
+        if (isTriangleLeaf(root)) {
+            // A scene of a few triangles: the root's one leaf is split first.
+            int axis;
+            uint32_t first;
+            if (bestSplit(root, &axis, &first) < leafCost(root.lo, root.hi, root.count)) splitLeaf(0, axis, first);
+        }
+        if (tree_[0].count == 0) refine(0);
+    }
 
     // The numbers of wide nodes and packets run() will make, so the arrays
     // can be allocated once at their final size.
@@ -81,6 +103,141 @@ private:
             children[count++] = tree_[opened].first + 1;
         }
         return count;
+    }
+
+    // One leaf's best split in two: its cost and, with its triangles
+    // sorted along that axis, how many go first. Cost is surface area times
+    // packets tested plus kLeafVisit for entering a leaf at all. Packets
+    // are counted whole, except in a wide node over at most kSmallGroup
+    // triangles, where they are counted in quarters: one split at a time
+    // cannot see the gain of the next. A room of five walls would never
+    // lose its leaf of eight triangles spanning the room, since any half of
+    // it still spans most of the room and tests as many packets; counted
+    // in quarters, the walls part one by one. Everywhere, that would add
+    // 11% of memory to a 1.5M-triangle mesh for no measurable speed.
+    static constexpr float kLeafVisit = 0.25f;
+    static constexpr uint32_t kSmallGroup = 16;
+    float leafCost(const float *lo, const float *hi, uint32_t count) const {
+        float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+        float packets = quarterPackets_ ? float(count) / kPacketWidth
+                                        : float((count + kPacketWidth - 1) / kPacketWidth);
+        return (dx * dy + dy * dz + dz * dx) * (packets + kLeafVisit);
+    }
+    float centroid(const BuildPrimitive &p, int axis) const { return p.lo[axis] + p.hi[axis]; }
+    void sortAlong(const BinaryNode &leaf, int axis) {
+        std::sort(prims_.begin() + leaf.first, prims_.begin() + leaf.first + leaf.count,
+                  [&](const BuildPrimitive &a, const BuildPrimitive &b) {
+                      float ca = centroid(a, axis), cb = centroid(b, axis);
+                      return ca < cb || (ca == cb && a.item < b.item);
+                  });
+    }
+    float bestSplit(const BinaryNode &leaf, int *bestAxis, uint32_t *bestFirst) {
+        float best = HUGE_VALF;
+        uint32_t n = leaf.count;
+        std::array<float, kMaxLeafSize> rightCost;
+        // Along the widest spread of centroids only: three axes found splits
+        // as good in a Cornell box and on emissive_mesh, at 3x the build time.
+        float cLo[3] = {HUGE_VALF, HUGE_VALF, HUGE_VALF}, cHi[3] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF};
+        for (uint32_t i = leaf.first; i < leaf.first + n; ++i)
+            for (int a = 0; a < 3; ++a)
+                cLo[a] = std::min(cLo[a], centroid(prims_[i], a)), cHi[a] = std::max(cHi[a], centroid(prims_[i], a));
+        int widest = 0;
+        for (int a = 1; a < 3; ++a)
+            if (cHi[a] - cLo[a] > cHi[widest] - cLo[widest]) widest = a;
+        for (int axis = widest; axis == widest; ++axis) {
+            sortAlong(leaf, axis);
+            float lo[3] = {HUGE_VALF, HUGE_VALF, HUGE_VALF}, hi[3] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF};
+            auto add = [&](const BuildPrimitive &p) {
+                for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p.lo[a]), hi[a] = std::max(hi[a], p.hi[a]);
+            };
+            for (uint32_t i = n; i-- > 1;) {
+                add(prims_[leaf.first + i]);
+                rightCost[i] = leafCost(lo, hi, n - i);
+            }
+            std::fill(lo, lo + 3, HUGE_VALF);
+            std::fill(hi, hi + 3, -HUGE_VALF);
+            for (uint32_t i = 1; i < n; ++i) {
+                add(prims_[leaf.first + i - 1]);
+                float cost = leafCost(lo, hi, i) + rightCost[i];
+                if (cost < best) {
+                    best = cost;
+                    *bestAxis = axis;
+                    *bestFirst = i;
+                }
+            }
+        }
+        return best;
+    }
+    // A leaf refine() may split: two triangles or more, not past the
+    // usual leaf size (the leaves of coincident centroids are left whole).
+    bool isTriangleLeaf(const BinaryNode &n) const {
+        return n.count > 1 && n.count <= uint32_t(kMaxLeafSize) && prims_[n.first].item < uint32_t(triangles_.size());
+    }
+    // Fills the empty slots of the wide node made from binary node `node`
+    // with halves of its leaves, the split that saves most first, as long
+    // as one saves anything; then the same below.
+    void refine(uint32_t node) {
+        uint32_t children[kBranching];
+        int count = gatherChildren(node, children);
+        // Each leaf's best split, found once: by tree index.
+        struct Candidate {
+            uint32_t leaf;
+            float gain;
+            int axis;
+            uint32_t first;
+        };
+        std::array<Candidate, kBranching> candidates;
+        int candidateCount = 0;
+        // Fewer than kBranching children: all are leaves.
+        uint32_t triangles = 0;
+        for (int i = 0; i < count; ++i) triangles += isTriangleLeaf(tree_[children[i]]) ? tree_[children[i]].count : 0;
+        quarterPackets_ = count < kBranching && triangles <= kSmallGroup;
+        auto consider = [&](uint32_t index) {
+            const BinaryNode &c = tree_[index];
+            if (!isTriangleLeaf(c)) return;
+            Candidate k{index, 0, 0, 0};
+            k.gain = leafCost(c.lo, c.hi, c.count) - bestSplit(c, &k.axis, &k.first);
+            if (k.gain > 0) candidates[size_t(candidateCount++)] = k;
+        };
+        if (count < kBranching)
+            for (int i = 0; i < count; ++i) consider(children[i]);
+
+        while (count < kBranching && candidateCount > 0) {
+            int best = 0;
+            for (int i = 1; i < candidateCount; ++i)
+                if (candidates[size_t(i)].gain > candidates[size_t(best)].gain) best = i;
+            Candidate chosen = candidates[size_t(best)];
+            candidates[size_t(best)] = candidates[size_t(--candidateCount)];
+            splitLeaf(chosen.leaf, chosen.axis, chosen.first);
+            count = gatherChildren(node, children);
+            if (count < kBranching) {
+                uint32_t halves = tree_[chosen.leaf].first;
+                consider(halves);
+                consider(halves + 1);
+            }
+        }
+        for (int i = 0; i < count; ++i)
+            if (tree_[children[i]].count == 0) refine(children[i]);
+    }
+    // Leaf `index` becomes an interior node over its triangles sorted along
+    // axis, split after the first `first`.
+    void splitLeaf(uint32_t index, int axis, uint32_t first) {
+        BinaryNode leaf = tree_[index];
+        sortAlong(leaf, axis);
+        BinaryNode halves[2];
+        for (int h = 0; h < 2; ++h) {
+            BinaryNode &half = halves[h];
+            half.first = h == 0 ? leaf.first : leaf.first + first;
+            half.count = h == 0 ? first : leaf.count - first;
+            for (int a = 0; a < 3; ++a) half.lo[a] = HUGE_VALF, half.hi[a] = -HUGE_VALF;
+            for (uint32_t i = half.first; i < half.first + half.count; ++i)
+                for (int a = 0; a < 3; ++a)
+                    half.lo[a] = std::min(half.lo[a], prims_[i].lo[a]), half.hi[a] = std::max(half.hi[a], prims_[i].hi[a]);
+        }
+        tree_[index].count = 0;
+        tree_[index].first = uint32_t(tree_.size());
+        tree_.push_back(halves[0]);
+        tree_.push_back(halves[1]);
     }
 
     // Wide nodes below binary node `node` (excluding its own).
@@ -156,8 +313,9 @@ private:
         return makeLeaf(false, begin, uint32_t(packets_.size()) - begin);
     }
 
-    const std::vector<BinaryNode> &tree_;
-    const std::vector<BuildPrimitive> &prims_;
+    std::vector<BinaryNode> &tree_;
+    std::vector<BuildPrimitive> &prims_;
+    bool quarterPackets_ = false;  // leafCost()'s count, set by refine()
     const std::vector<TriangleGeometry> &triangles_;
     const std::vector<uint32_t> &triangleIds_;
     const std::vector<uint32_t> &otherIds_;
@@ -188,6 +346,7 @@ void Bvh::build(const std::vector<TriangleGeometry> &triangles, const std::vecto
     std::vector<BinaryNode> tree = buildSahTree(prims, uint32_t(triangles.size()));
 
     Collapser collapser(tree, prims, triangles, triangleIds, otherIds, &nodes_, &packets_, &otherIds_);
+    collapser.refine();
     size_t nodeCount, packetCount;
     collapser.count(&nodeCount, &packetCount);
     nodes_.reserve(nodeCount);

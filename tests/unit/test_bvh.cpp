@@ -474,6 +474,55 @@ TEST(BvhVsBruteForce, SinglePrimitivesAndEmptyScene) {
     EXPECT_FALSE(tri.intersect(Ray{Vec3(0, 0, 2), Vec3(0, 0, 1)}, kInfinity, &hit));
 }
 
+// A closed room of five walls (two triangles each) and two spheres: the
+// build leaves the root's slots for halves of its leaves, so that no leaf
+// holds two walls (whose box would be the whole room, entered by every
+// ray), and the answers stay those of brute force. Also a room of nine
+// triangles alone, whose whole tree is at first one leaf.
+void addRoom(Scene *scene) {
+    auto wall = [&](Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+        addTriangle(scene, TriangleGeometry::fromVertices(a, b, c));
+        addTriangle(scene, TriangleGeometry::fromVertices(a, c, d));
+    };
+    wall(Vec3(-1, 0, -1), Vec3(1, 0, -1), Vec3(1, 0, 1), Vec3(-1, 0, 1));  // floor
+    wall(Vec3(-1, 2, -1), Vec3(-1, 2, 1), Vec3(1, 2, 1), Vec3(1, 2, -1));  // ceiling
+    wall(Vec3(-1, 0, 1), Vec3(1, 0, 1), Vec3(1, 2, 1), Vec3(-1, 2, 1));    // back
+    wall(Vec3(-1, 0, -1), Vec3(-1, 0, 1), Vec3(-1, 2, 1), Vec3(-1, 2, -1));  // left
+    wall(Vec3(1, 0, -1), Vec3(1, 2, -1), Vec3(1, 2, 1), Vec3(1, 0, 1));    // right
+}
+
+TEST(BvhBuild, EmptySlotsTakeHalvesOfLeaves) {
+    Scene scene = sceneWithMaterial();
+    addRoom(&scene);
+    for (Vec3 c : {Vec3(-0.4f, 0.4f, 0.3f), Vec3(0.5f, 0.3f, -0.3f)}) {
+        Sphere s;
+        s.center = c;
+        s.radius = Float(0.3);
+        scene.spheres.push_back(s);
+    }
+    scene.build();
+    const Bvh &bvh = scene.bvh();
+    ASSERT_EQ(bvh.nodes().size(), 1u);
+    int leaves = 0;
+    for (int c = 0; c < kBranching; ++c) {
+        const WideNode &root = bvh.nodes()[0];
+        if (root.child[c] == kEmptyLeaf || isOtherLeaf(root.child[c])) continue;
+        ++leaves;
+        // One wall: flat along one axis.
+        float flattest = HUGE_VALF;
+        for (int a = 0; a < 3; ++a) flattest = std::min(flattest, root.bounds[2 * a + 1][c] - root.bounds[2 * a][c]);
+        EXPECT_LT(flattest, 1e-5f) << "leaf " << c;
+    }
+    EXPECT_EQ(leaves, 5);
+    EXPECT_GT(compareWithBruteForce(scene, randomRays(sceneBounds(scene), 20000, 8)), 5000);
+
+    Scene alone = sceneWithMaterial();
+    addRoom(&alone);
+    alone.triangles.pop_back();
+    alone.build();
+    EXPECT_GT(compareWithBruteForce(alone, randomRays(sceneBounds(alone), 20000, 9)), 5000);
+}
+
 // Many primitives with one centroid (a stack of identical triangles) must
 // still build a shallow tree and find the first of them.
 TEST(BvhVsBruteForce, CoincidentPrimitives) {
