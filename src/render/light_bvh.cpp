@@ -33,9 +33,10 @@ double groupCost(const LightBounds &b, const Aabb &nodeBounds, int axis) {
     return double(b.phi) * mOmega * kr * double(b.bounds.surfaceArea());
 }
 
-// One-sided with a single normal: a triangle, a rectangle, or a group of
-// coplanar ones facing the same way.
-bool isNarrow(const LightBounds &b) { return b.cosThetaO == 1 && b.cosThetaE == 0; }
+// A single normal (a triangle, a rectangle, a group of coplanar ones facing
+// the same way) or every direction (a point light, a sphere, a group of
+// them), emitting to pi/2 past each normal: LightBvh::planeImportances().
+bool weighedByPlanes(const LightBounds &b) { return (b.cosThetaO == 1 || b.cosThetaO == -1) && b.cosThetaE == 0; }
 
 constexpr int kBuckets = 12;
 // Past this depth every split halves the lights, so that no path from the
@@ -141,8 +142,9 @@ void LightBvh::Node::set(int lane, const LightBounds &b, uint32_t id) {
     sinThetaO[lane] = safeSqrt(1 - b.cosThetaO * b.cosThetaO);
     cosThetaOSigned2[lane] = b.cosThetaO * std::abs(b.cosThetaO);
     cosThetaE[lane] = b.cosThetaE;
+    omniReach[lane] = b.cosThetaO == -1 ? kInfinity : 0;
     child[lane] = id;
-    if (b.phi > 0 && !isNarrow(b)) narrow = false;
+    if (b.phi > 0 && !weighedByPlanes(b)) byPlanes = false;
 }
 
 LightBounds unite(const LightBounds &a, const LightBounds &b) {
@@ -203,10 +205,10 @@ void LightBvh::buildFlat(const std::vector<LightBounds> &lights) {
     depth_ = 1;
     LightBounds none;  // a point at the origin with no power
     none.bounds.extend(Vec3(0));
-    // Narrow lights first, so that they fill nodes of their own.
+    // The lights weighed by planes first, so that they fill nodes of their own.
     flatOrder_.resize(lights.size());
     for (size_t i = 0; i < lights.size(); ++i) flatOrder_[i] = uint32_t(i);
-    std::stable_partition(flatOrder_.begin(), flatOrder_.end(), [&](uint32_t i) { return isNarrow(lights[i]); });
+    std::stable_partition(flatOrder_.begin(), flatOrder_.end(), [&](uint32_t i) { return weighedByPlanes(lights[i]); });
     nodes_.resize((lights.size() + kWidth - 1) / kWidth);
     for (size_t i = 0; i < nodes_.size() * kWidth; ++i) {
         Node &node = nodes_[i / kWidth];
@@ -306,8 +308,8 @@ inline __m256 sqrtClamped8(__m256 v) { return _mm256_sqrt_ps(_mm256_max_ps(v, _m
 // choice).
 [[gnu::always_inline]] inline void LightBvh::importances(const Node &node, const Vec3 &p, const Vec3 &n,
                                                          Float *out) {
-    if (node.narrow) {
-        narrowImportances(node, p, n, out);
+    if (node.byPlanes) {
+        planeImportances(node, p, n, out);
         return;
     }
     bool hasNormal = n.x != 0 || n.y != 0 || n.z != 0;
@@ -399,10 +401,12 @@ inline __m256 sqrtClamped8(__m256 v) { return _mm256_sqrt_ps(_mm256_max_ps(v, _m
 // r), and min(1, (w . f + r) / d) stands for the cosine at the light. It
 // is positive wherever importances()'s cos(thetaW - thetaB) is (thetaW <
 // pi/2 + thetaB gives cos thetaW > -sin thetaB), within r / d of it, and
-// the same bound (|n . f| + r) / d stands for the cosine at p. One square
-// root and one division a lane instead of four and one: emissive_mesh's 20
-// triangles take 57 ns a choice instead of 80, for the same error.
-[[gnu::always_inline]] inline void LightBvh::narrowImportances(const Node &node, const Vec3 &p, const Vec3 &n,
+// the same bound (|n . f| + r) / d stands for the cosine at p. A lane that
+// emits every way adds an infinite omniReach: its cosine at the light is
+// 1, as importances() has it. One square root and one division a lane
+// instead of four and one: emissive_mesh's 20 triangles take 57 ns a
+// choice instead of 80, for the same error.
+[[gnu::always_inline]] inline void LightBvh::planeImportances(const Node &node, const Vec3 &p, const Vec3 &n,
                                                                Float *out) {
     bool hasNormal = n.x != 0 || n.y != 0 || n.z != 0;
 #ifdef RT_BVH_AVX2
@@ -415,7 +419,9 @@ inline __m256 sqrtClamped8(__m256 v) { return _mm256_sqrt_ps(_mm256_max_ps(v, _m
     // d cos at the light, and at p (d without a normal): each at most d.
     __m256 reach = _mm256_fmadd_ps(
         _mm256_load_ps(node.wX), fx,
-        _mm256_fmadd_ps(_mm256_load_ps(node.wY), fy, _mm256_fmadd_ps(_mm256_load_ps(node.wZ), fz, radius)));
+        _mm256_fmadd_ps(_mm256_load_ps(node.wY), fy,
+                        _mm256_fmadd_ps(_mm256_load_ps(node.wZ), fz,
+                                        _mm256_add_ps(radius, _mm256_load_ps(node.omniReach)))));
     __m256 cosLight = _mm256_min_ps(reach, distance);
     __m256 cosHere = distance;
     if (hasNormal) {
@@ -439,7 +445,7 @@ inline __m256 sqrtClamped8(__m256 v) { return _mm256_sqrt_ps(_mm256_max_ps(v, _m
         Float distance = std::sqrt(distance2);
         Float radius = node.radius[k];
         Float inverseDistance2 = 1 / distance2;
-        Float reach = node.wX[k] * f.x + (node.wY[k] * f.y + (node.wZ[k] * f.z + radius));
+        Float reach = node.wX[k] * f.x + (node.wY[k] * f.y + (node.wZ[k] * f.z + (radius + node.omniReach[k])));
         Float cosLight = std::min(reach, distance);
         Float cosHere = hasNormal ? std::min(std::abs(f.x * n.x + (f.y * n.y + f.z * n.z)) + radius, distance) : distance;
         Float inverseSpread = std::min(inverseDistance2, node.inverseRadius2[k]);

@@ -60,10 +60,13 @@ private:
         // A light (kLeaf set) or a node index.
         uint32_t child[kWidth];
         uint32_t parent = kNone;  // node * kWidth + lane in it; kNone at the root
-        // Every used lane one-sided with a single normal (cos thetaO = 1,
-        // cos thetaE = 0: triangles, rectangles, groups of coplanar ones):
-        // importances() then takes narrowImportances()'s shorter way.
-        bool narrow = true;
+        // 0 for a lane with one normal, infinite for one that emits every
+        // way (a point light, a sphere): see planeImportances().
+        Float omniReach[kWidth];
+        // Every used lane one of those two, one-sided (cos thetaO = 1 or
+        // -1, cos thetaE = 0): importances() then takes planeImportances()'s
+        // shorter way.
+        bool byPlanes = true;
         void set(int lane, const LightBounds &bounds, uint32_t child);
     };
     // Up to this many lights are not grouped: each is weighed by its own
@@ -80,8 +83,8 @@ private:
     // The importance of each lane of `node` at p (Conty Estevez and Kulla
     // 2018, section 4.1); unused lanes give 0.
     static void importances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
-    // importances() for a narrow node.
-    static void narrowImportances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
+    // importances() for a node whose lanes all have one normal or none.
+    static void planeImportances(const Node &node, const Vec3 &p, const Vec3 &n, Float *out);
     // The importances and their running sums (sums[kWidth - 1] the total).
     static void runningSums(const Node &node, const Vec3 &p, const Vec3 &n, Float *importance, Float *sums);
     // The lane whose stretch of the running sums holds target.
@@ -102,7 +105,7 @@ private:
     std::vector<Node> nodes_;  // root at 0
     // Per light: node * kWidth + lane where it is a child.
     std::vector<uint32_t> place_;
-    // Flat: the light in each lane of nodes_, narrow lights first.
+    // Flat: the light in each lane of nodes_, those weighedByPlanes first.
     std::vector<uint32_t> flatOrder_;
     bool single_ = false;  // one light: it is always chosen
     bool flat_ = false;    // at most kFlatLights: no hierarchy (buildFlat)
