@@ -6,6 +6,7 @@
 // recomputed for any light, which MIS needs.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -57,18 +58,21 @@ private:
         Float cosThetaO[kWidth], sinThetaO[kWidth], cosThetaE[kWidth];
         Float cosThetaOSigned2[kWidth];  // cos thetaO |cos thetaO|
         Float inverseRadius2[kWidth];  // 1 / radius^2: infinite for a point
-        // A light (kLeaf set) or a node index.
-        uint32_t child[kWidth];
-        uint32_t parent = kNone;  // node * kWidth + lane in it; kNone at the root
         // 0 for a lane with one normal, infinite for one that emits every
         // way (a point light, a sphere): see planeImportances().
         Float omniReach[kWidth];
+        // (Every array read as a register above, 32-byte aligned.)
+        // A light (kLeaf set) or a node index.
+        uint32_t child[kWidth];
+        uint32_t parent = kNone;  // node * kWidth + lane in it; kNone at the root
         // Every used lane one of those two, one-sided (cos thetaO = 1 or
         // -1, cos thetaE = 0): importances() then takes planeImportances()'s
         // shorter way.
         bool byPlanes = true;
         void set(int lane, const LightBounds &bounds, uint32_t child);
     };
+    static_assert(offsetof(Node, omniReach) % 32 == 0 && offsetof(Node, inverseRadius2) % 32 == 0,
+                  "importances() loads each lane array as one aligned AVX2 register");
     // Up to this many lights are not grouped: each is weighed by its own
     // importance at every shading point, in nodes of kWidth side by side:
     // better choices than a tree's groups (emissive_mesh, 20 lights: 1.6x
