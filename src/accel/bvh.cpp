@@ -144,26 +144,25 @@ private:
         int widest = 0;
         for (int a = 1; a < 3; ++a)
             if (cHi[a] - cLo[a] > cHi[widest] - cLo[widest]) widest = a;
-        for (int axis = widest; axis == widest; ++axis) {
-            sortAlong(leaf, axis);
-            float lo[3] = {HUGE_VALF, HUGE_VALF, HUGE_VALF}, hi[3] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF};
-            auto add = [&](const BuildPrimitive &p) {
-                for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p.lo[a]), hi[a] = std::max(hi[a], p.hi[a]);
-            };
-            for (uint32_t i = n; i-- > 1;) {
-                add(prims_[leaf.first + i]);
-                rightCost[i] = leafCost(lo, hi, n - i);
-            }
-            std::fill(lo, lo + 3, HUGE_VALF);
-            std::fill(hi, hi + 3, -HUGE_VALF);
-            for (uint32_t i = 1; i < n; ++i) {
-                add(prims_[leaf.first + i - 1]);
-                float cost = leafCost(lo, hi, i) + rightCost[i];
-                if (cost < best) {
-                    best = cost;
-                    *bestAxis = axis;
-                    *bestFirst = i;
-                }
+        const int axis = widest;
+        sortAlong(leaf, axis);
+        float lo[3] = {HUGE_VALF, HUGE_VALF, HUGE_VALF}, hi[3] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF};
+        auto add = [&](const BuildPrimitive &p) {
+            for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p.lo[a]), hi[a] = std::max(hi[a], p.hi[a]);
+        };
+        for (uint32_t i = n; i-- > 1;) {
+            add(prims_[leaf.first + i]);
+            rightCost[i] = leafCost(lo, hi, n - i);
+        }
+        std::fill(lo, lo + 3, HUGE_VALF);
+        std::fill(hi, hi + 3, -HUGE_VALF);
+        for (uint32_t i = 1; i < n; ++i) {
+            add(prims_[leaf.first + i - 1]);
+            float cost = leafCost(lo, hi, i) + rightCost[i];
+            if (cost < best) {
+                best = cost;
+                *bestAxis = axis;
+                *bestFirst = i;
             }
         }
         return best;
