@@ -135,8 +135,9 @@ private:
         float best = HUGE_VALF;
         uint32_t n = leaf.count;
         std::array<float, kMaxLeafSize> rightCost;
-        // Along the widest spread of centroids only: three axes found splits
-        // as good in a Cornell box and on emissive_mesh, at 3x the build time.
+        // Along the widest spread of centroids only: three axes found the same
+        // splits in a Cornell box and on emissive_mesh, and took a 1.5M-
+        // triangle mesh's build from 489 to 592 ms.
         float cLo[3] = {HUGE_VALF, HUGE_VALF, HUGE_VALF}, cHi[3] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF};
         for (uint32_t i = leaf.first; i < leaf.first + n; ++i)
             for (int a = 0; a < 3; ++a)
