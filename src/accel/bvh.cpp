@@ -40,12 +40,12 @@ public:
     // build time). Run before count() and run().
     void refine() {
         const BinaryNode &root = tree_[0];
-        quarterPackets_ = true;
         if (isTriangleLeaf(root)) {
             // A scene of a few triangles: the root's one leaf is split first.
             int axis;
             uint32_t first;
-            if (bestSplit(root, &axis, &first) < leafCost(root.lo, root.hi, root.count)) splitLeaf(0, axis, first);
+            if (bestSplit(root, true, &axis, &first) < leafCost(root.lo, root.hi, root.count, true))
+                splitLeaf(0, axis, first);
         }
         if (tree_[0].count == 0) refine(0);
     }
@@ -117,9 +117,9 @@ private:
     // 11% of memory to a 1.5M-triangle mesh for no measurable speed.
     static constexpr float kLeafVisit = 0.25f;
     static constexpr uint32_t kSmallGroup = 16;
-    float leafCost(const float *lo, const float *hi, uint32_t count) const {
+    static float leafCost(const float *lo, const float *hi, uint32_t count, bool quarterPackets) {
         float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
-        float packets = quarterPackets_ ? float(count) / kPacketWidth
+        float packets = quarterPackets ? float(count) / kPacketWidth
                                         : float((count + kPacketWidth - 1) / kPacketWidth);
         return (dx * dy + dy * dz + dz * dx) * (packets + kLeafVisit);
     }
@@ -131,7 +131,7 @@ private:
                       return ca < cb || (ca == cb && a.item < b.item);
                   });
     }
-    float bestSplit(const BinaryNode &leaf, int *bestAxis, uint32_t *bestFirst) {
+    float bestSplit(const BinaryNode &leaf, bool quarterPackets, int *bestAxis, uint32_t *bestFirst) {
         float best = HUGE_VALF;
         uint32_t n = leaf.count;
         std::array<float, kMaxLeafSize> rightCost;
@@ -153,13 +153,13 @@ private:
         };
         for (uint32_t i = n; i-- > 1;) {
             add(prims_[leaf.first + i]);
-            rightCost[i] = leafCost(lo, hi, n - i);
+            rightCost[i] = leafCost(lo, hi, n - i, quarterPackets);
         }
         std::fill(lo, lo + 3, HUGE_VALF);
         std::fill(hi, hi + 3, -HUGE_VALF);
         for (uint32_t i = 1; i < n; ++i) {
             add(prims_[leaf.first + i - 1]);
-            float cost = leafCost(lo, hi, i) + rightCost[i];
+            float cost = leafCost(lo, hi, i, quarterPackets) + rightCost[i];
             if (cost < best) {
                 best = cost;
                 *bestAxis = axis;
@@ -191,12 +191,12 @@ private:
         // Fewer than kBranching children: all are leaves.
         uint32_t triangles = 0;
         for (int i = 0; i < count; ++i) triangles += isTriangleLeaf(tree_[children[i]]) ? tree_[children[i]].count : 0;
-        quarterPackets_ = count < kBranching && triangles <= kSmallGroup;
+        const bool quarterPackets = count < kBranching && triangles <= kSmallGroup;
         auto consider = [&](uint32_t index) {
             const BinaryNode &c = tree_[index];
             if (!isTriangleLeaf(c)) return;
             Candidate k{index, 0, 0, 0};
-            k.gain = leafCost(c.lo, c.hi, c.count) - bestSplit(c, &k.axis, &k.first);
+            k.gain = leafCost(c.lo, c.hi, c.count, quarterPackets) - bestSplit(c, quarterPackets, &k.axis, &k.first);
             if (k.gain > 0) candidates[size_t(candidateCount++)] = k;
         };
         if (count < kBranching)
@@ -315,7 +315,6 @@ private:
 
     std::vector<BinaryNode> &tree_;
     std::vector<BuildPrimitive> &prims_;
-    bool quarterPackets_ = false;  // leafCost()'s count, set by refine()
     const std::vector<TriangleGeometry> &triangles_;
     const std::vector<uint32_t> &triangleIds_;
     const std::vector<uint32_t> &otherIds_;
