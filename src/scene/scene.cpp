@@ -155,11 +155,12 @@ Color Scene::transmittance(const Ray &ray, Float tMax, bool media, const Materia
 }
 
 SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
-    SurfaceInteraction si;
-    si.p = ray.at(hit.t);
-    si.primitive = hit.primitive;
-    si.b1 = hit.b1;
-    si.b2 = hit.b2;
+    // Built in locals and stored once at the end: the result's memory may
+    // alias the scene's as far as the compiler knows, so each field stored
+    // early would be read back from memory (a stalled store-to-load
+    // forward of three floats) instead of kept in registers.
+    Vec3 p = ray.at(hit.t), geometricNormal, shadingNormal, shadowOrigin;
+    int material = 0;
     uint32_t index = primitiveIndex(hit.primitive);
     switch (primitiveKind(hit.primitive)) {
     case PrimitiveKind::Triangle: {
@@ -167,13 +168,13 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
         const TriangleShading &s = triangleShading[index];
         Float b0 = 1 - hit.b1 - hit.b2;
         // Barycentric position is more accurate than o + t d far from the origin.
-        si.p = g.v0 + g.e1 * hit.b1 + g.e2 * hit.b2;
-        si.geometricNormal = g.geometricNormal();
-        si.shadingNormal = si.geometricNormal;
-        si.shadowOrigin = si.p;
+        p = g.v0 + g.e1 * hit.b1 + g.e2 * hit.b2;
+        geometricNormal = g.geometricNormal();
+        shadingNormal = geometricNormal;
+        shadowOrigin = p;
         if (s.hasVertexNormals) {
             Vec3 n = s.normal[0] * b0 + s.normal[1] * hit.b1 + s.normal[2] * hit.b2;
-            if (lengthSquared(n) > 0) si.shadingNormal = faceForward(normalize(n), si.geometricNormal);
+            if (lengthSquared(n) > 0) shadingNormal = faceForward(normalize(n), geometricNormal);
             // Hanika 2021, "Hacking the Shadow Terminator" (Ray Tracing Gems
             // II, ch. 4): start shadow rays from the blend of p projected onto
             // each vertex's tangent plane (only ever pushed outward), so a
@@ -182,34 +183,43 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
             const Float weight[3] = {b0, hit.b1, hit.b2};
             Vec3 curved(0);
             for (int k = 0; k < 3; ++k) {
-                Vec3 nk = faceForward(s.normal[k], si.geometricNormal);
-                Float height = std::min(dot(si.p - vertex[k], nk), Float(0));
-                curved += (si.p - nk * height) * weight[k];
+                Vec3 nk = faceForward(s.normal[k], geometricNormal);
+                Float height = std::min(dot(p - vertex[k], nk), Float(0));
+                curved += (p - nk * height) * weight[k];
             }
-            si.shadowOrigin = curved;
+            shadowOrigin = curved;
         }
-        si.material = s.material;
+        material = s.material;
         break;
     }
     case PrimitiveKind::Sphere: {
         const Sphere &s = spheres[index];
-        si.geometricNormal = s.outwardNormal(si.p);
+        geometricNormal = s.outwardNormal(p);
         // Re-project onto the surface to remove the error of o + t d.
-        si.p = s.center + si.geometricNormal * s.radius;
-        si.shadowOrigin = si.p;
-        si.shadingNormal = si.geometricNormal;
-        si.material = s.material;
+        p = s.center + geometricNormal * s.radius;
+        shadowOrigin = p;
+        shadingNormal = geometricNormal;
+        material = s.material;
         break;
     }
     case PrimitiveKind::Cylinder: {
         const Cylinder &c = cylinders[index];
-        si.geometricNormal = c.outwardNormal(si.p, hit.b1);
-        si.shadowOrigin = si.p;
-        si.shadingNormal = si.geometricNormal;
-        si.material = c.material;
+        geometricNormal = c.outwardNormal(p, hit.b1);
+        shadowOrigin = p;
+        shadingNormal = geometricNormal;
+        material = c.material;
         break;
     }
     }
+    SurfaceInteraction si;
+    si.p = p;
+    si.geometricNormal = geometricNormal;
+    si.shadingNormal = shadingNormal;
+    si.shadowOrigin = shadowOrigin;
+    si.material = material;
+    si.primitive = hit.primitive;
+    si.b1 = hit.b1;
+    si.b2 = hit.b2;
     return si;
 }
 
