@@ -29,7 +29,13 @@ ZSobolSampler::ZSobolSampler(int width, int height, int samplesPerPixel, uint64_
       seed_(mix64(seed + 0x5851f42d4c957f2dULL)) {
     int log2Resolution = ceilLog2(uint64_t(std::max({width, height, 2})));
     indexBits_ = 2 * log2Resolution + log2SamplesPerPixel_;
-    for (uint32_t d = 0; d < kTabulatedDraws; ++d) computeSeeds(d, &seeds_[d * 3]);
+    for (uint32_t d = 0; d < kTabulatedDraws; ++d) {
+        computeSeeds(d, &seeds_[d * 3]);
+        for (uint32_t c = 0; c < 2; ++c) {
+            laneScramble_[d * 2 + c] = seeds_[d * 3];
+            laneShift_[d * 2 + c] = seeds_[d * 3 + 1 + c];
+        }
+    }
 }
 
 void ZSobolSampler::computeSeeds(uint32_t draw, uint32_t seeds[3]) const {
@@ -56,12 +62,17 @@ void ZSobolSampler::drawBatch(uint64_t key, uint32_t firstDraw, Float out[2 * kB
         return;
     }
     // Lane 2k + c is coordinate c of draw firstDraw + k: get2D's 32-bit
-    // case with the y-only steps masked on the x lanes.
-    const uint32_t *seeds = &seeds_[firstDraw * 3];
+    // case with the y-only steps masked on the x lanes, every lane's seeds
+    // read side by side from the lane tables.
+    const uint32_t *scramble = &laneScramble_[firstDraw * 2];
+    const uint32_t *shiftBits = &laneShift_[firstDraw * 2];
     const uint32_t shift = uint32_t(32 - indexBits_);
+    // padding()'s shift in 32 bits: nothing is left when indexBits_ is 32.
+    const uint32_t paddingShift = uint32_t(std::min(indexBits_, 31));
+    const uint32_t paddingMask = indexBits_ < 32 ? ~0u : 0u;
     for (uint32_t lane = 0; lane < 2 * kBatch; ++lane) {
         const uint32_t y = 0u - (lane & 1);
-        uint32_t t = laineKarrasPermutation(uint32_t(key), seeds[lane / 2 * 3]);
+        uint32_t t = laineKarrasPermutation(uint32_t(key), scramble[lane]);
         uint32_t r = t << shift;
         r ^= (r << 1) & (0xaaaaaaaau & y);
         r ^= (r << 2) & (0xccccccccu & y);
@@ -69,7 +80,8 @@ void ZSobolSampler::drawBatch(uint64_t key, uint32_t firstDraw, Float out[2 * kB
         r ^= (r << 8) & (0xff00ff00u & y);
         r ^= (r << 16) & (0xffff0000u & y);
         uint32_t multiplier = 1 + ((kPaddingMultiplierY - 1) & y);
-        out[lane] = unitFromFraction((r | padding(t, multiplier)) ^ seeds[lane / 2 * 3 + 1 + (lane & 1)]);
+        uint32_t pad = ((t * multiplier) >> paddingShift) & paddingMask;
+        out[lane] = unitFromFraction((r | pad) ^ shiftBits[lane]);
     }
 }
 

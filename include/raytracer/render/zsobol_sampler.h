@@ -160,6 +160,10 @@ private:
 
     static constexpr uint32_t kTabulatedDraws = 256;
     uint32_t seeds_[kTabulatedDraws * 3];
+    // The same per coordinate, as drawBatch()'s lanes read them: each
+    // draw's index scramble twice, then its x and its y shift.
+    alignas(64) uint32_t laneScramble_[kTabulatedDraws * 2];
+    alignas(64) uint32_t laneShift_[kTabulatedDraws * 2];
     int log2SamplesPerPixel_;
     int indexBits_;  // digits of a Morton index
     uint64_t seed_;
