@@ -96,6 +96,23 @@ LightSampler::LightSampler(const Scene &scene) : scene_(&scene) {
         add(Kind::Cylinder, uint32_t(i), m.emission, surfaceBounds(c.bounds(), c.axis, -1, area, m.emission));
         if (emitters_.size() > before) cylinderLight_[i] = int32_t(before);
     }
+    for (size_t i = 0; i < scene.triangles.size(); ++i)
+        if (scene.materials[size_t(scene.triangleShading[i].material)].isEmissive())
+            emitterBox_.extend(scene.triangles[i].bounds());
+    for (const Sphere &s : scene.spheres)
+        if (scene.materials[size_t(s.material)].isEmissive()) emitterBox_.extend(s.bounds());
+    for (const Cylinder &c : scene.cylinders)
+        if (scene.materials[size_t(c.material)].isEmissive()) emitterBox_.extend(c.bounds());
+    if (!emitterBox_.empty()) {
+        // Far more than the rounding of the slab test below, of a hit
+        // point and of the bounds (a flat light's box has no thickness).
+        Vec3 extent = emitterBox_.diagonal();
+        Float size = std::max({extent.x, extent.y, extent.z});
+        Float magnitude = maxComponent(max(abs(emitterBox_.lo), abs(emitterBox_.hi)));
+        Vec3 margin(Float(1e-3) * size + Float(1e-4) * magnitude + Float(1e-6));
+        emitterBox_.lo = emitterBox_.lo - margin;
+        emitterBox_.hi = emitterBox_.hi + margin;
+    }
     bvh_ = LightBvh(bounds_);
     bounds_.clear();
     bounds_.shrink_to_fit();
@@ -139,6 +156,26 @@ bool LightSampler::sample(const Vec3 &p, const Vec3 &n, Float uLight, Vec2 uPoin
     out->pdf = pmf * s.pdf;
     out->delta = false;
     return out->pdf > 0 && std::isfinite(out->pdf);
+}
+
+bool LightSampler::mayMeetEmitter(const Ray &ray) const {
+    if (emitterBox_.empty()) return false;
+    // Slabs, from t = 0 on; a NaN anywhere leaves the ray in.
+    Float tNear = 0, tFar = kInfinity;
+    for (int axis = 0; axis < 3; ++axis) {
+        Float o = ray.o[axis], d = ray.d[axis];
+        Float lo = emitterBox_.lo[axis], hi = emitterBox_.hi[axis];
+        if (d == 0) {
+            if (o < lo || o > hi) return false;
+            continue;
+        }
+        Float t0 = (lo - o) / d, t1 = (hi - o) / d;
+        if (t0 > t1) std::swap(t0, t1);
+        tNear = std::max(tNear, t0);
+        tFar = std::min(tFar, t1);
+        if (tNear > tFar) return false;
+    }
+    return true;
 }
 
 Float LightSampler::pointPdf(const Emitter &e, const Vec3 &p, const Vec3 &lightPoint, const Vec3 &lightNormal) const {

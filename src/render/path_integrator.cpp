@@ -84,6 +84,7 @@ void PathIntegrator::radianceBatch(const Scene &scene, const Ray *cameraRays, ui
 Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleContext &context, const Hit *first,
                             bool firstFound) const {
     const int maxBounces = scene.settings.maxBounces;
+    const bool blackBackground = isBlack(scene.settings.background);
     Color result(0), throughput(1);
     Float etaScale = 1;
     Ray ray = cameraRay;
@@ -238,6 +239,12 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
         }
         if (!survivesRoulette(depth, throughput, etaScale, uRoulette)) break;
         ++depth;
+        // Past the last bounce the ray adds only what it meets on an emitter
+        // (straight through any pass-through surface, or a medium, along the
+        // same line) or the background: where neither can be, exactly
+        // nothing, and the ray is not traced (cornell_nbounces2: one ray
+        // in five).
+        if (depth >= maxBounces && blackBackground && !lights_->mayMeetEmitter(ray)) break;
     }
     return result;
 }

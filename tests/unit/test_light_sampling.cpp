@@ -509,5 +509,44 @@ TEST(LightSampler, EstimatesEachEmittersSolidAngle) {
     }
 }
 
+TEST(LightSampler, KnowsWhichRaysCanMeetNoEmitter) {
+    // Every ray whose first hit emits must be let through; with point
+    // lights only none can meet an emitter. Rays from all around, among
+    // them rays skimming the flat area lights within their planes.
+    Scene scene = loadSceneFromString(kLightsScene, "lights.json", ".");
+    LightSampler lights(scene);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1, 1);
+    int meetings = 0, refused = 0;
+    for (int k = 0; k < 200000; ++k) {
+        Vec3 o(4 * u(rng), 4 * u(rng), 4 * u(rng)), d(u(rng), u(rng), u(rng));
+        if (k % 4 == 0) {
+            o.y = 2;  // in the plane of the rectangle at y = 2
+            d.y = 0;
+        }
+        if (!(lengthSquared(d) > 1e-6f)) continue;
+        Ray ray{o, normalize(d)};
+        bool may = lights.mayMeetEmitter(ray);
+        refused += !may;
+        Hit hit;
+        if (!scene.intersect(ray, kInfinity, &hit)) continue;
+        SurfaceInteraction si = scene.interaction(ray, hit);
+        if (!scene.materials[size_t(si.material)].isEmissive()) continue;
+        ++meetings;
+        ASSERT_TRUE(may) << "ray " << k << " meets an emitter first, and was refused";
+    }
+    EXPECT_GT(meetings, 1000);
+    EXPECT_GT(refused, 20000);  // rays the other way are refused
+
+    Scene points = loadSceneFromString(R"({"rendermode": "pathtracing",
+      "camera": {"width": 8, "height": 8, "position": [0, 0, -5], "lookAt": [0, 0, 0], "upVector": [0, 1, 0], "fov": 40},
+      "scene": {"lightsources": [{"type": "pointlight", "position": [0, 1, 0], "intensity": [1, 1, 1]}],
+        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": 0.5, "material": {"kd": 0.8}}]}})",
+                                       "points.json", ".");
+    LightSampler pointLights(points);
+    EXPECT_FALSE(pointLights.mayMeetEmitter(Ray{Vec3(0, 2, 0), Vec3(0, -1, 0)}));
+    EXPECT_FALSE(pointLights.mayMeetEmitter(Ray{Vec3(0, 0, -3), Vec3(0, 0, 1)}));
+}
+
 }  // namespace
 }  // namespace rt

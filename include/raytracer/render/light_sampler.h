@@ -40,6 +40,12 @@ public:
     // `lightNormal`) of `primitive`; 0 when the primitive is no light.
     Float pdf(const Vec3 &p, const Vec3 &n, uint32_t primitive, const Vec3 &lightPoint,
               const Vec3 &lightNormal) const;
+    // Whether the ray, from its origin on, passes through the box around
+    // every emitting surface (every primitive of an emissive material,
+    // whether or not it is sampled as a light). Where it does not, nothing
+    // it meets emits: past the last bounce, with a black background, such
+    // a ray adds nothing and need not be traced.
+    bool mayMeetEmitter(const Ray &ray) const;
     // The probability that sample() picks light `light` (tests).
     Float selectionProbability(const Vec3 &p, const Vec3 &n, uint32_t light) const { return bvh_.pmf(p, n, light); }
     const LightBvh &bvh() const { return bvh_; }
@@ -61,6 +67,9 @@ private:
     std::vector<Rectangle> rectangles_;
     std::vector<SampledTriangle> triangles_;
     LightBvh bvh_;
+    // Around every emissive primitive, widened against rounding; empty
+    // when none emits (point lights cannot be met).
+    Aabb emitterBox_;
     // Primitive index -> light, -1 where none.
     std::vector<int32_t> triangleLight_, sphereLight_, cylinderLight_;
 };
