@@ -273,7 +273,7 @@ TEST(RenderLoop, SkippedMissingBlocksGiveTheSameImage) {
          {coursework + "/simple_phong.json", coursework + "/binary_primitives.json",
           std::string("TestSuite/mesh_tabletop.json"), std::string("TestSuite/mirror_chain.json"),
           std::string("TestSuite/opacity_and_filter.json"), std::string("TestSuite/refraction_spheres.json"),
-          std::string("jsons/pt_materials.json")}) {
+          std::string("jsons/pt_materials.json"), std::string("tests/references/pathtracing/furnace.json")}) {
         SCOPED_TRACE(name);
         Scene scene = loadScene((kSourceDir / name).string());
         auto integrator = makeIntegrator(scene);
@@ -294,14 +294,15 @@ TEST(RenderLoop, SkippedMissingBlocksGiveTheSameImage) {
             EXPECT_EQ(differing, 0u);
             EXPECT_EQ(culled.rays, traced.rays);
             EXPECT_EQ(traced.missedBlocks, 0u);
-            if (pathTraced) {
-                EXPECT_EQ(culled.missedBlocks, 0u);  // no single miss colour
-            } else if (name.find("simple_phong") != std::string::npos ||
-                       name.find("binary_primitives") != std::string::npos) {
+            const uint64_t blocks = uint64_t(scene.camera.width() / 4) * uint64_t(scene.camera.height() / 2);
+            if (name.find("simple_phong") != std::string::npos ||
+                name.find("binary_primitives") != std::string::npos) {
                 // A third of these images, or more, is background (the
                 // others see their mirrors, or meshes, almost everywhere).
-                const uint64_t blocks = uint64_t(scene.camera.width() / 4) * uint64_t(scene.camera.height() / 2);
                 EXPECT_GT(culled.missedBlocks, blocks / 4);
+            } else if (name.find("furnace") != std::string::npos) {
+                // The sphere's box covers 84% of the image (the sphere 37%).
+                EXPECT_GT(culled.missedBlocks, blocks / 8);
             }
         }
     }

@@ -166,6 +166,14 @@ public:
     // as one by one); each path goes on alone from its first hit.
     void radianceBatch(const Scene &scene, const Ray *cameraRays, uint32_t active, SampleContext *contexts,
                        Color *out) const override;
+    // A camera ray that meets nothing sees the background and nothing else:
+    // every emitter the path tracer knows is a surface (arealights are two
+    // emissive triangles, point lights are never seen), and the background
+    // is constant.
+    bool missColor(const Scene &scene, Color *color) const override {
+        *color = scene.settings.background;
+        return true;
+    }
 
 private:
     // The path from cameraRay; `first` is its hit when already traced
