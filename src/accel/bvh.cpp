@@ -355,7 +355,8 @@ void Bvh::build(const std::vector<TriangleGeometry> &triangles, const std::vecto
     assert(nodes_.size() == nodeCount && packets_.size() == packetCount);
 }
 
-bool Bvh::coneMissesAll(const double apex[3], const double (*normals)[3], int planes) const {
+bool Bvh::coneMissesAll(const double apex[3], const double (*normals)[3], int planes,
+                        const std::function<bool(uint32_t id)> &otherMisses) const {
     if (nodes_.empty()) return true;
     NodeRef stack[kStackSize];
     int top = 0;
@@ -375,7 +376,13 @@ bool Bvh::coneMissesAll(const double apex[3], const double (*normals)[3], int pl
                 outside = reach < 0;
             }
             if (outside) continue;
-            if (isLeaf(node.child[c])) return false;
+            NodeRef child = node.child[c];
+            if (isLeaf(child)) {
+                if (!otherMisses || !isOtherLeaf(child)) return false;
+                for (uint32_t i = leafBegin(child), end = i + leafCount(child); i < end; ++i)
+                    if (!otherMisses(otherIds_[i])) return false;
+                continue;
+            }
             stack[top++] = node.child[c];
         }
     }

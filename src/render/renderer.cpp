@@ -200,7 +200,7 @@ private:
         }
         const Vec3 &o = camera_.position();
         const double apex[3] = {double(o.x), double(o.y), double(o.z)};
-        return scene_.bvh().coneMissesAll(apex, normals, 4);
+        return scene_.coneMissesAll(apex, normals, 4);
     }
 
     // The sample's context, built in *context, and where in the pixel and

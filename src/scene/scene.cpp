@@ -154,6 +154,36 @@ Color Scene::transmittance(const Ray &ray, Float tMax, bool media, const Materia
     return Color(0);
 }
 
+bool Scene::coneMissesAll(const double apex[3], const double (*normals)[3], int planes) const {
+    return bvh_.coneMissesAll(apex, normals, planes, [&](uint32_t id) {
+        uint32_t index = primitiveIndex(id);
+        Vec3 centre;
+        double radius;
+        switch (primitiveKind(id)) {
+        case PrimitiveKind::Sphere:
+            centre = spheres[index].center;
+            radius = double(spheres[index].radius);
+            break;
+        case PrimitiveKind::Cylinder: {
+            const Cylinder &c = cylinders[index];
+            centre = c.center;
+            radius = std::sqrt(double(c.radius) * double(c.radius) + double(c.halfHeight) * double(c.halfHeight));
+            break;
+        }
+        default: return false;
+        }
+        // Wholly outside one plane, by more than a millionth of the radius.
+        for (int i = 0; i < planes; ++i) {
+            const double *n = normals[i];
+            double along = n[0] * (double(centre.x) - apex[0]) + n[1] * (double(centre.y) - apex[1]) +
+                           n[2] * (double(centre.z) - apex[2]);
+            double reach = radius * (1 + 1e-6) * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            if (along < -reach) return true;
+        }
+        return false;
+    });
+}
+
 SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
     // Built in locals and stored once at the end: the result's memory may
     // alias the scene's as far as the compiler knows, so each field stored

@@ -301,8 +301,8 @@ TEST(RenderLoop, SkippedMissingBlocksGiveTheSameImage) {
                 // others see their mirrors, or meshes, almost everywhere).
                 EXPECT_GT(culled.missedBlocks, blocks / 4);
             } else if (name.find("furnace") != std::string::npos) {
-                // The sphere's box covers 84% of the image (the sphere 37%).
-                EXPECT_GT(culled.missedBlocks, blocks / 8);
+                // The sphere covers 37% of the image (its box 84%).
+                EXPECT_GT(culled.missedBlocks, blocks / 2);
             }
         }
     }

@@ -10,6 +10,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <new>
 #include <vector>
 
@@ -96,8 +97,10 @@ public:
     // with dot(normals[i], p - apex) >= 0 for each of the `planes` normals:
     // then no ray from apex with its direction inside the cone hits
     // anything. Conservative: a box is ruled out only when it lies wholly
-    // outside one of the planes.
-    bool coneMissesAll(const double apex[3], const double (*normals)[3], int planes) const;
+    // outside one of the planes, or, given otherMisses, a leaf of spheres
+    // and cylinders when otherMisses(id) says each of them does.
+    bool coneMissesAll(const double apex[3], const double (*normals)[3], int planes,
+                       const std::function<bool(uint32_t id)> &otherMisses = {}) const;
 
 private:
     static constexpr int kStackSize = (kBranching - 1) * kMaxTreeDepth + 1;

@@ -117,6 +117,11 @@ public:
 
     size_t primitiveCount() const { return primitiveCount_; }
     const Bvh &bvh() const { return bvh_; }
+    // Whether nothing reaches into the convex cone of the points p with
+    // dot(normals[i], p - apex) >= 0 (Bvh::coneMissesAll), each sphere and
+    // cylinder tested by its bounding sphere rather than its box: a
+    // sphere's box reaches far past it into the corners around it.
+    bool coneMissesAll(const double apex[3], const double (*normals)[3], int planes) const;
     // Wall time build() took (reported by --timings).
     double buildSeconds() const { return buildSeconds_; }
 
