@@ -548,6 +548,14 @@ bool LightBvh::sample(const Vec3 &p, const Vec3 &n, Float uLight, uint32_t *ligh
     uint32_t i = 0;
     for (;;) {
         const Node &node = nodes_[i];
+        // The first cache line of every child node on its way in while this
+        // one is weighed: a tree of many lights (100,000 triangles: about
+        // 14,000 nodes of 512 bytes) does not fit in the caches, and the
+        // chosen child is read at once. 4% off that scene's render (grid100k
+        // of make bench); two lines gain as much, four or the whole node
+        // lose, by crowding out the reads that are needed.
+        for (int lane = 0; lane < kWidth; ++lane)
+            if (!(node.child[lane] & kLeaf)) __builtin_prefetch(&nodes_[node.child[lane]], 0, 2);
         alignas(32) Float importance[kWidth], sums[kWidth];
         runningSums(node, p, n, importance, sums);
         Float total = sums[kWidth - 1];
