@@ -30,10 +30,11 @@ ZSobolSampler::ZSobolSampler(int width, int height, int samplesPerPixel, uint64_
     int log2Resolution = ceilLog2(uint64_t(std::max({width, height, 2})));
     indexBits_ = 2 * log2Resolution + log2SamplesPerPixel_;
     for (uint32_t d = 0; d < kTabulatedDraws; ++d) {
-        computeSeeds(d, &seeds_[d * 3]);
+        uint32_t seeds[3];
+        computeSeeds(d, seeds);
         for (uint32_t c = 0; c < 2; ++c) {
-            laneScramble_[d * 2 + c] = seeds_[d * 3];
-            laneShift_[d * 2 + c] = seeds_[d * 3 + 1 + c];
+            laneScramble_[d * 2 + c] = seeds[0];
+            laneShift_[d * 2 + c] = seeds[1 + c];
         }
     }
 }

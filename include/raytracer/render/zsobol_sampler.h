@@ -151,7 +151,9 @@ private:
     // The index scramble's seed and the two coordinates' digital shifts.
     void seedsOf(uint32_t draw, uint32_t seeds[3]) const {
         if (draw < kTabulatedDraws) {
-            for (int i = 0; i < 3; ++i) seeds[i] = seeds_[draw * 3 + uint32_t(i)];
+            seeds[0] = laneScramble_[draw * 2];
+            seeds[1] = laneShift_[draw * 2];
+            seeds[2] = laneShift_[draw * 2 + 1];
         } else {
             computeSeeds(draw, seeds);
         }
@@ -159,9 +161,9 @@ private:
     void computeSeeds(uint32_t draw, uint32_t seeds[3]) const;
 
     static constexpr uint32_t kTabulatedDraws = 256;
-    uint32_t seeds_[kTabulatedDraws * 3];
-    // The same per coordinate, as drawBatch()'s lanes read them: each
-    // draw's index scramble twice, then its x and its y shift.
+    // computeSeeds() of the first draws per coordinate, as drawBatch()'s
+    // lanes read them side by side: each draw's index scramble twice, and
+    // its x and its y shift.
     alignas(64) uint32_t laneScramble_[kTabulatedDraws * 2];
     alignas(64) uint32_t laneShift_[kTabulatedDraws * 2];
     int log2SamplesPerPixel_;
