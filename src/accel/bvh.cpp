@@ -123,11 +123,10 @@ private:
                                         : float((count + kPacketWidth - 1) / kPacketWidth);
         return (dx * dy + dy * dz + dz * dx) * (packets + kLeafVisit);
     }
-    float centroid(const BuildPrimitive &p, int axis) const { return p.lo[axis] + p.hi[axis]; }
     void sortAlong(const BinaryNode &leaf, int axis) {
         std::sort(prims_.begin() + leaf.first, prims_.begin() + leaf.first + leaf.count,
                   [&](const BuildPrimitive &a, const BuildPrimitive &b) {
-                      float ca = centroid(a, axis), cb = centroid(b, axis);
+                      float ca = a.centroid2(axis), cb = b.centroid2(axis);
                       return ca < cb || (ca == cb && a.item < b.item);
                   });
     }
@@ -141,24 +140,21 @@ private:
         float cLo[3] = {HUGE_VALF, HUGE_VALF, HUGE_VALF}, cHi[3] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF};
         for (uint32_t i = leaf.first; i < leaf.first + n; ++i)
             for (int a = 0; a < 3; ++a)
-                cLo[a] = std::min(cLo[a], centroid(prims_[i], a)), cHi[a] = std::max(cHi[a], centroid(prims_[i], a));
+                cLo[a] = std::min(cLo[a], prims_[i].centroid2(a)), cHi[a] = std::max(cHi[a], prims_[i].centroid2(a));
         int widest = 0;
         for (int a = 1; a < 3; ++a)
             if (cHi[a] - cLo[a] > cHi[widest] - cLo[widest]) widest = a;
         const int axis = widest;
         sortAlong(leaf, axis);
         float lo[3] = {HUGE_VALF, HUGE_VALF, HUGE_VALF}, hi[3] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF};
-        auto add = [&](const BuildPrimitive &p) {
-            for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p.lo[a]), hi[a] = std::max(hi[a], p.hi[a]);
-        };
         for (uint32_t i = n; i-- > 1;) {
-            add(prims_[leaf.first + i]);
+            extendBounds(lo, hi, prims_[leaf.first + i]);
             rightCost[i] = leafCost(lo, hi, n - i, quarterPackets);
         }
         std::fill(lo, lo + 3, HUGE_VALF);
         std::fill(hi, hi + 3, -HUGE_VALF);
         for (uint32_t i = 1; i < n; ++i) {
-            add(prims_[leaf.first + i - 1]);
+            extendBounds(lo, hi, prims_[leaf.first + i - 1]);
             float cost = leafCost(lo, hi, i, quarterPackets) + rightCost[i];
             if (cost < best) {
                 best = cost;
@@ -230,9 +226,7 @@ private:
             half.first = h == 0 ? leaf.first : leaf.first + first;
             half.count = h == 0 ? first : leaf.count - first;
             for (int a = 0; a < 3; ++a) half.lo[a] = HUGE_VALF, half.hi[a] = -HUGE_VALF;
-            for (uint32_t i = half.first; i < half.first + half.count; ++i)
-                for (int a = 0; a < 3; ++a)
-                    half.lo[a] = std::min(half.lo[a], prims_[i].lo[a]), half.hi[a] = std::max(half.hi[a], prims_[i].hi[a]);
+            for (uint32_t i = half.first; i < half.first + half.count; ++i) extendBounds(half.lo, half.hi, prims_[i]);
         }
         tree_[index].count = 0;
         tree_[index].first = uint32_t(tree_.size());

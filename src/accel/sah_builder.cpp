@@ -75,12 +75,10 @@ inline __m128 loadHi(const BuildPrimitive &p) { return _mm_load_ps(p.hi); }
 inline __m128 centroid2(const BuildPrimitive &p) { return _mm_add_ps(loadLo(p), loadHi(p)); }
 inline void extendBox(Box4 &b, const BuildPrimitive &p) { b.extend(loadLo(p), loadHi(p)); }
 inline void extendCentroid(Box4 &b, const BuildPrimitive &p) { b.extend(centroid2(p)); }
-inline float centroidAxis(const BuildPrimitive &p, int axis) { return p.lo[axis] + p.hi[axis]; }
+inline float centroidAxis(const BuildPrimitive &p, int axis) { return p.centroid2(axis); }
 #else
-inline void extendBox(Box4 &b, const BuildPrimitive &p) {
-    for (int a = 0; a < 3; ++a) { b.l[a] = std::min(b.l[a], p.lo[a]); b.h[a] = std::max(b.h[a], p.hi[a]); }
-}
-inline float centroidAxis(const BuildPrimitive &p, int axis) { return p.lo[axis] + p.hi[axis]; }
+inline void extendBox(Box4 &b, const BuildPrimitive &p) { extendBounds(b.l, b.h, p); }
+inline float centroidAxis(const BuildPrimitive &p, int axis) { return p.centroid2(axis); }
 inline void extendCentroid(Box4 &b, const BuildPrimitive &p) {
     for (int a = 0; a < 3; ++a) {
         float c = centroidAxis(p, a);

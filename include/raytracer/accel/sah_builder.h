@@ -3,6 +3,7 @@
 // Bvh::build then collapses into eight-wide nodes.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -15,7 +16,17 @@ struct alignas(16) BuildPrimitive {
     uint32_t item;
     float hi[3];
     uint32_t pad;
+    // Twice the centroid along `axis`: the builders only compare them.
+    float centroid2(int axis) const { return lo[axis] + hi[axis]; }
 };
+
+// Grows the box [lo, hi] around p's.
+inline void extendBounds(float *lo, float *hi, const BuildPrimitive &p) {
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], p.lo[a]);
+        hi[a] = std::max(hi[a], p.hi[a]);
+    }
+}
 
 struct BinaryNode {
     float lo[3];
