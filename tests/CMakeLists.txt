@@ -24,6 +24,7 @@ set(RT_TEST_SOURCES
   unit/test_adaptive.cpp
   unit/test_light_sampling.cpp
   unit/test_bsdf_sampling.cpp
+  unit/test_ray_offset.cpp
 )
 
 add_executable(raytracer_tests ${RT_TEST_SOURCES})

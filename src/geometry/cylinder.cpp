@@ -71,6 +71,16 @@ Vec3 Cylinder::outwardNormal(const Vec3 &p, Float part) const {
     return normalize(d - axis * dot(d, axis));
 }
 
+Vec3 Cylinder::onSurface(const Vec3 &p, Float part) const {
+    Vec3 d = p - center;
+    Float along = dot(d, axis);
+    Vec3 radial = d - axis * along;
+    if (part != kCylinderBody) return center + radial + axis * (part * halfHeight);
+    Float length2 = lengthSquared(radial);
+    if (!(length2 > 0)) return p;
+    return center + axis * along + radial * (radius / std::sqrt(length2));
+}
+
 Vec2 Cylinder::uv(const Vec3 &p, Float part) const {
     // Frame (T, B, A) of SCENE_FORMAT.md, "Texture coordinates".
     Vec3 e = std::abs(axis.y) > Float(0.9) ? Vec3(1, 0, 0) : Vec3(0, 1, 0);

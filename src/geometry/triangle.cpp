@@ -18,7 +18,7 @@ bool TriangleGeometry::intersect(const Ray &ray, Float tMax, Float *t, Float *b1
     Float v = dot(ray.d, q) * sign;
     if (v < 0 || u + v > absDet) return false;
     Float scaledT = dot(e2, q) * sign;
-    if (!(scaledT > 0)) return false;
+    if (!(scaledT > scaledTErrorBound(s, e1, e2))) return false;
     Float invDet = Float(1) / absDet;
     Float hitT = scaledT * invDet;
     if (!(hitT < tMax)) return false;

@@ -235,6 +235,8 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
     case PrimitiveKind::Cylinder: {
         const Cylinder &c = cylinders[index];
         geometricNormal = c.outwardNormal(p, hit.b1);
+        // Onto the surface, as for spheres.
+        p = c.onSurface(p, hit.b1);
         shadowOrigin = p;
         shadingNormal = geometricNormal;
         material = c.material;

@@ -62,8 +62,8 @@ namespace packet_detail {
 // TriangleGeometry::intersect (two-sided, edges inclusive, det == 0 never
 // hit), rounded in places by FMA, so t agrees to the last bits. The
 // barycentric tests run on values scaled by |det|, without a division.
-// Returns the lanes that pass them with scaled t > 0; the caller applies
-// t < tMax.
+// Returns the lanes that pass them with scaled t above its rounding error
+// (kScaledTError); the caller applies t < tMax.
 struct Candidates {
     __m128 u, v, scaledT, absDet;
     int mask;
@@ -101,7 +101,14 @@ inline Candidates mollerTrumbore(const TrianglePacket &p, const PacketRay &r) {
     c.mask = _mm_movemask_ps(inside);
     if (c.mask == 0) return c;
     c.scaledT = _mm_xor_ps(mulAdd(e2x, qx, mulAdd(e2y, qy, _mm_mul_ps(e2z, qz))), sign);
-    c.mask &= _mm_movemask_ps(_mm_cmpgt_ps(c.scaledT, zero));
+    // Beyond its own rounding (scaledTErrorBound, in the same order).
+    auto l1 = [&](__m128 x, __m128 y, __m128 z) {
+        return _mm_add_ps(_mm_add_ps(_mm_andnot_ps(signMask, x), _mm_andnot_ps(signMask, y)),
+                          _mm_andnot_ps(signMask, z));
+    };
+    __m128 bound = _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(_mm_set1_ps(kScaledTError), l1(sx, sy, sz)), l1(e1x, e1y, e1z)),
+                              l1(e2x, e2y, e2z));
+    c.mask &= _mm_movemask_ps(_mm_cmpgt_ps(c.scaledT, bound));
     c.u = u;
     c.v = v;
     c.absDet = absDet;

@@ -22,6 +22,9 @@ struct Cylinder {
     // the part hit (kCylinderBody / kCylinderTopCap / kCylinderBottomCap).
     bool intersect(const Ray &ray, Float tMax, Float *t, Float *part) const;
     Vec3 outwardNormal(const Vec3 &p, Float part) const;
+    // p (a hit on `part`, off it by the rounding of o + t d) moved onto
+    // that part: to the radius about the axis, or into the cap's plane.
+    Vec3 onSurface(const Vec3 &p, Float part) const;
     Vec2 uv(const Vec3 &p, Float part) const;
 };
 
