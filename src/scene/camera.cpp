@@ -119,17 +119,20 @@ Ray Camera::generateRay(Float px, Float py, Vec2 lens) const {
     Vec3 focusPoint = origin_ + direction * (focusDistance_ / dot(direction, forward_));
     // Concentric disk mapping (Shirley and Chiu 1997) keeps strata compact.
     Float sx = 2 * lens.x - 1, sy = 2 * lens.y - 1;
-    Float r = 0, theta = 0;
+    // The angle theta in turns: pi/4 is 1/8.
+    Float r = 0, turns = 0;
     if (sx != 0 || sy != 0) {
         if (std::abs(sx) > std::abs(sy)) {
             r = sx;
-            theta = (kPi / 4) * (sy / sx);
+            turns = (sy / sx) / 8;
         } else {
             r = sy;
-            theta = kPi / 2 - (kPi / 4) * (sx / sy);
+            turns = Float(0.25) - (sx / sy) / 8;
         }
     }
-    Vec3 lensPoint = origin_ + (right_ * std::cos(theta) + up_ * std::sin(theta)) * (r * lensRadius_);
+    Float sinTheta, cosTheta;
+    sinCos2Pi(turns, &sinTheta, &cosTheta);
+    Vec3 lensPoint = origin_ + (right_ * cosTheta + up_ * sinTheta) * (r * lensRadius_);
     return {lensPoint, normalize(focusPoint - lensPoint)};
 }
 
