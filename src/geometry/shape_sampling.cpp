@@ -217,9 +217,8 @@ bool sampleSphere(const Sphere &s, const Vec3 &ref, Vec2 u, ShapeSample *out) {
         // Uniform on the whole sphere (pbrt-v4 A.5.3).
         Float z = 1 - 2 * u.x;
         Float r = std::sqrt(std::max(Float(0), 1 - z * z));
-        Float sinPhi, cosPhi;
-        sinCos2Pi(u.y, &sinPhi, &cosPhi);
-        Vec3 n(r * cosPhi, r * sinPhi, z);
+        Float phi = 2 * kPi * u.y;
+        Vec3 n(r * std::cos(phi), r * std::sin(phi), z);
         return finishAreaSample(ref, s.center + n * s.radius, n, 4 * kPi * s.radius * s.radius, out);
     }
     Vec3 toCentre = s.center - ref;
@@ -246,11 +245,10 @@ bool sampleSphere(const Sphere &s, const Vec3 &ref, Vec2 u, ShapeSample *out) {
     // took the direction from the point: the point of a light sample took
     // 70 ns against 58 (after the light choice; hall, 26 spheres).
     Float sinTheta = std::sqrt(sin2Theta);
-    Float sinPhi, cosPhi;
-    sinCos2Pi(u.y, &sinPhi, &cosPhi);
+    Float phi = 2 * kPi * u.y;
     Vec3 w = toCentre / dc, t, b;
     coordinateSystem(w, &t, &b);
-    out->wi = w * cosTheta + t * (sinTheta * cosPhi) + b * (sinTheta * sinPhi);
+    out->wi = w * cosTheta + t * (sinTheta * std::cos(phi)) + b * (sinTheta * std::sin(phi));
     out->distance = dc * cosTheta - s.radius * std::sqrt(std::max(Float(0), 1 - sin2Theta / sin2ThetaMax));
     out->p = ref + out->wi * out->distance;
     out->n = (out->p - s.center) / s.radius;
@@ -279,9 +277,8 @@ bool sampleCylinder(const Cylinder &c, const Vec3 &ref, Vec2 u, ShapeSample *out
     Float total = body + 2 * cap;
     Vec3 t, b;
     coordinateSystem(c.axis, &t, &b);
-    Float sinPhi, cosPhi;
-    sinCos2Pi(u.y, &sinPhi, &cosPhi);
-    Vec3 radial = t * cosPhi + b * sinPhi;
+    Float phi = 2 * kPi * u.y;
+    Vec3 radial = t * std::cos(phi) + b * std::sin(phi);
     Float pick = u.x * total;
     if (pick < body) {
         Float along = (2 * (pick / body) - 1) * c.halfHeight;

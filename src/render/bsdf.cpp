@@ -47,13 +47,12 @@ namespace {
 // square root and one normalisation fewer than Heitz's projected disk.
 Vec3 sampleVisibleNormal(const Vec3 &wo, Float alpha, Float u1, Float u2) {
     Vec3 v = normalize(Vec3(alpha * wo.x, alpha * wo.y, wo.z));
-    Float sinPhi, cosPhi;
-    sinCos2Pi(u1, &sinPhi, &cosPhi);
+    Float phi = 2 * kPi * u1;
     // z uniform in (-v.z, 1]; (1 - z)(1 + z) keeps its digits near z = -1.
     Float zPlusV = (1 - u2) * (1 + v.z);
     Float z = zPlusV - v.z;
     Float sinTheta = std::sqrt(std::max(Float(0), (1 - z) * (1 + z)));
-    Vec3 h(sinTheta * cosPhi + v.x, sinTheta * sinPhi + v.y, zPlusV);
+    Vec3 h(sinTheta * std::cos(phi) + v.x, sinTheta * std::sin(phi) + v.y, zPlusV);
     return normalize(Vec3(alpha * h.x, alpha * h.y, std::max(Float(1e-6), h.z)));
 }
 
@@ -296,9 +295,8 @@ bool SurfaceBsdf::sample(Float u0, Float u1, Float u2, BsdfSample *out) const {
     if (cosO <= 0) return false;
     if (u < diffuseShare_) {
         // Cosine-weighted hemisphere (Malley's method).
-        Float r = std::sqrt(u1), sinPhi, cosPhi;
-        sinCos2Pi(u2, &sinPhi, &cosPhi);
-        Float x = r * cosPhi, y = r * sinPhi;
+        Float r = std::sqrt(u1), phi = 2 * kPi * u2;
+        Float x = r * std::cos(phi), y = r * std::sin(phi);
         Float z = std::sqrt(std::max(Float(0), 1 - x * x - y * y));
         wi = t_ * x + b_ * y + n_ * z;
     } else {

@@ -45,11 +45,10 @@ Vec3 sampleHenyeyGreenstein(const Vec3 &d, Float g, Float u1, Float u2) {
         cosTheta = clamp((1 + g * g - s * s) / (2 * g), -1, 1);
     }
     Float sinTheta = std::sqrt(std::max(Float(0), 1 - cosTheta * cosTheta));
-    Float sinPhi, cosPhi;
-    sinCos2Pi(u2, &sinPhi, &cosPhi);
+    Float phi = 2 * kPi * u2;
     Vec3 t, b;
     coordinateSystem(d, &t, &b);
-    return normalize(t * (sinTheta * cosPhi) + b * (sinTheta * sinPhi) + d * cosTheta);
+    return normalize(t * (sinTheta * std::cos(phi)) + b * (sinTheta * std::sin(phi)) + d * cosTheta);
 }
 
 Float average(const Color &c) { return (c.x + c.y + c.z) / 3; }

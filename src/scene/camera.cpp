@@ -119,20 +119,17 @@ Ray Camera::generateRay(Float px, Float py, Vec2 lens) const {
     Vec3 focusPoint = origin_ + direction * (focusDistance_ / dot(direction, forward_));
     // Concentric disk mapping (Shirley and Chiu 1997) keeps strata compact.
     Float sx = 2 * lens.x - 1, sy = 2 * lens.y - 1;
-    // The angle theta in turns: pi/4 is 1/8.
-    Float r = 0, turns = 0;
+    Float r = 0, theta = 0;
     if (sx != 0 || sy != 0) {
         if (std::abs(sx) > std::abs(sy)) {
             r = sx;
-            turns = (sy / sx) / 8;
+            theta = (kPi / 4) * (sy / sx);
         } else {
             r = sy;
-            turns = Float(0.25) - (sx / sy) / 8;
+            theta = kPi / 2 - (kPi / 4) * (sx / sy);
         }
     }
-    Float sinTheta, cosTheta;
-    sinCos2Pi(turns, &sinTheta, &cosTheta);
-    Vec3 lensPoint = origin_ + (right_ * cosTheta + up_ * sinTheta) * (r * lensRadius_);
+    Vec3 lensPoint = origin_ + (right_ * std::cos(theta) + up_ * std::sin(theta)) * (r * lensRadius_);
     return {lensPoint, normalize(focusPoint - lensPoint)};
 }
 

@@ -313,28 +313,3 @@ TEST(Determinism, InverseSquareRootIsCorrectlyRounded) {
     }
     EXPECT_EQ(differing, 0);
 }
-
-// The sampling azimuths' sin(2 pi u) and cos(2 pi u) (sinCos2Pi): within
-// 1.2e-7 of the double-precision values over 2^20 + 1 evenly spaced u in
-// [0, 1] (libm's sinf and cosf of the rounded float 2 pi u are off by up to
-// 4.1e-7 there), exact at the quarter turns, and sin^2 + cos^2 = 1 to 3e-7.
-TEST(Determinism, SinCos2PiIsAccurateAndExactAtQuarterTurns) {
-    double worst = 0, worstNorm = 0;
-    for (uint32_t i = 0; i <= (1u << 20); ++i) {
-        float u = float(i) / float(1u << 20);
-        float s, c;
-        rt::sinCos2Pi(u, &s, &c);
-        double angle = 2 * 3.14159265358979323846 * double(u);
-        worst = std::max({worst, std::abs(double(s) - std::sin(angle)), std::abs(double(c) - std::cos(angle))});
-        worstNorm = std::max(worstNorm, std::abs(double(s) * s + double(c) * c - 1));
-    }
-    EXPECT_LT(worst, 1.2e-7);
-    EXPECT_LT(worstNorm, 3e-7);
-    const float quarter[5][3] = {{0, 0, 1}, {0.25f, 1, 0}, {0.5f, 0, -1}, {0.75f, -1, 0}, {1, 0, 1}};
-    for (const auto &q : quarter) {
-        float s, c;
-        rt::sinCos2Pi(q[0], &s, &c);
-        EXPECT_EQ(s, q[1]) << "u = " << q[0];
-        EXPECT_EQ(c, q[2]) << "u = " << q[0];
-    }
-}

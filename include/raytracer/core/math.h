@@ -45,40 +45,6 @@ inline float nextFloatDown(float v) {
 }
 
 inline Float radians(Float degrees) { return degrees * (kPi / Float(180)); }
-
-// sin(2 pi u) and cos(2 pi u), for the azimuths of sampling (u in [0, 1]
-// there; any |u| < 2^20 works). The nearest quarter turn k is taken out
-// exactly (4u - k is exact; k comes from the 1.5 * 2^23 rounding trick, its
-// last two bits the quadrant), the rest, within 1/8 turn, goes through the
-// minimax polynomials of Cephes' sinf and cosf (Moshier), and the quadrant
-// swaps and negates the two by their bits, without a branch. Within 1.1e-7
-// of the true values (libm on a rounded 2 pi u: 4.1e-7); a chain of 35
-// cycles against 55 for glibc's sincosf, with only correctly rounded
-// operations, so every CPU with the same FMA use gives the same bits
-// (glibc picks its sincosf by CPU).
-inline void sinCos2Pi(Float u, Float *sine, Float *cosine) {
-    if constexpr (sizeof(Float) != sizeof(float)) {
-        *sine = std::sin(2 * kPi * u);
-        *cosine = std::cos(2 * kPi * u);
-    } else {
-        constexpr float kRound = 12582912.0f;  // 1.5 * 2^23: adding it rounds to an integer
-        float shifted = 4 * u + kRound;
-        float a = (4 * u - (shifted - kRound)) * 1.57079632679489661923f;  // in [-pi/4, pi/4]
-        uint32_t quadrant;
-        std::memcpy(&quadrant, &shifted, sizeof quadrant);
-        float a2 = a * a;
-        float s = a + a * a2 * (-1.6666654611e-1f + a2 * (8.3321608736e-3f + a2 * -1.9515295891e-4f));
-        float c = 1 - 0.5f * a2 + a2 * a2 * (4.166664568298827e-2f + a2 * (-1.388731625493765e-3f + a2 * 2.443315711809948e-5f));
-        uint32_t sBits, cBits;
-        std::memcpy(&sBits, &s, sizeof sBits);
-        std::memcpy(&cBits, &c, sizeof cBits);
-        uint32_t swap = 0u - (quadrant & 1u);  // all ones in quadrants 1 and 3
-        uint32_t sinBits = ((sBits & ~swap) | (cBits & swap)) ^ ((quadrant & 2u) << 30);
-        uint32_t cosBits = ((cBits & ~swap) | (sBits & swap)) ^ (((quadrant + 1u) & 2u) << 30);
-        std::memcpy(sine, &sinBits, sizeof sinBits);
-        std::memcpy(cosine, &cosBits, sizeof cosBits);
-    }
-}
 inline Float clamp(Float v, Float lo, Float hi) { return std::min(std::max(v, lo), hi); }
 inline Float lerp(Float t, Float a, Float b) { return a + t * (b - a); }
 
