@@ -185,11 +185,6 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
         bool transmits = m.isRefractive || m.hasSubsurface() || m.opacity < 1;
         Vec3 lightChoiceNormal = transmits ? Vec3(0) : si.shadingNormal;
 
-        // The BSDF sample first: it does not depend on the light sample, and
-        // its chain of arithmetic then overlaps the light choice's.
-        BsdfSample bs;
-        const bool sampled = bsdf.sample(uLobe, uDirection.x, uDirection.y, &bs);
-
         // Next-event estimation: one light chosen by the light BVH, one
         // point on it, combined with BSDF sampling by MIS.
         if (!pastLastBounce && bsdf.hasSmoothLobes() && !lights_->empty()) {
@@ -215,7 +210,8 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
             }
         }
 
-        if (!sampled) break;
+        BsdfSample bs;
+        if (!bsdf.sample(uLobe, uDirection.x, uDirection.y, &bs)) break;
         if (pastLastBounce && !bs.passThrough) break;
         throughput *= bs.weight;
         etaScale *= bs.etaScale;
