@@ -229,7 +229,7 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
             lastPoint = si.p;
             lastNormal = lightChoiceNormal;
         }
-        ray = Ray{offsetRayOrigin(si.p, si.geometricNormal, bs.wi), bs.wi};
+        ray = Ray{si.spawnOrigin(bs.wi), bs.wi};
 
         // A pass is no bounce, and no roulette either: choosing it with
         // probability 1 - opacity already plays that part.

@@ -130,7 +130,7 @@ inline Color mirrorColor(const Color &local, const Color &reflected, Float refle
 
 // The ray leaving hit point si in `direction`.
 inline Ray spawnRay(const SurfaceInteraction &si, const Vec3 &direction) {
-    return Ray{offsetRayOrigin(si.p, si.geometricNormal, direction), direction};
+    return Ray{si.spawnOrigin(direction), direction};
 }
 
 // Mirror bounces traced together, at most this deep (deeper ones go on one

@@ -141,7 +141,7 @@ Color Scene::transmittance(const Ray &ray, Float tMax, bool media, const Materia
             }
         }
         if (isBlack(result)) return result;
-        Vec3 origin = offsetRayOrigin(si.p, si.geometricNormal, walk.d);
+        Vec3 origin = si.spawnOrigin(walk.d);
         Float step = length(origin - walk.o);
         remaining -= step;
         travelled += step;
@@ -190,6 +190,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
     // early would be read back from memory (a stalled store-to-load
     // forward of three floats) instead of kept in registers.
     Vec3 p = ray.at(hit.t), geometricNormal, shadingNormal, shadowOrigin;
+    Float offsetScale = 0;
     int material = 0;
     uint32_t index = primitiveIndex(hit.primitive);
     switch (primitiveKind(hit.primitive)) {
@@ -220,6 +221,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
             shadowOrigin = curved;
         }
         material = s.material;
+        offsetScale = maxComponent(abs(p));
         break;
     }
     case PrimitiveKind::Sphere: {
@@ -228,6 +230,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
         // Re-project onto the surface to remove the error of o + t d.
         p = s.center + geometricNormal * s.radius;
         shadowOrigin = p;
+        offsetScale = maxComponent(abs(s.center)) + s.radius;
         shadingNormal = geometricNormal;
         material = s.material;
         break;
@@ -238,6 +241,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
         // Onto the surface, as for spheres.
         p = c.onSurface(p, hit.b1);
         shadowOrigin = p;
+        offsetScale = maxComponent(abs(c.center)) + c.radius + c.halfHeight;
         shadingNormal = geometricNormal;
         material = c.material;
         break;
@@ -248,6 +252,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
     si.geometricNormal = geometricNormal;
     si.shadingNormal = shadingNormal;
     si.shadowOrigin = shadowOrigin;
+    si.offsetScale = offsetScale;
     si.material = material;
     si.primitive = hit.primitive;
     si.b1 = hit.b1;

@@ -101,7 +101,7 @@ TEST(RayOffset, NoTriangleMeetsTheRaysThatLeaveIt) {
                         for (int r = 0; r < kRaysPerHit; ++r) {
                             Vec3 side = r % 2 ? si.geometricNormal : -si.geometricNormal;
                             Vec3 d = leaving(random, side);
-                            Ray out{rt::offsetRayOrigin(si.p, si.geometricNormal, d), d};
+                            Ray out{si.spawnOrigin(d), d};
                             Hit again;
                             ++rays;
                             if (scene.intersect(out, rt::kInfinity, &again) || scene.occluded(out, rt::kInfinity)) {
@@ -149,7 +149,7 @@ TEST(RayOffset, NoSphereOrCylinderMeetsItsOwnRaysAtTheirStart) {
                     for (int r = 0; r < kRaysPerHit; ++r) {
                         bool outward = kind == 1 || r % 2 == 0;
                         Vec3 d = leaving(random, outward ? si.geometricNormal : -si.geometricNormal);
-                        Ray out{rt::offsetRayOrigin(si.p, si.geometricNormal, d), d};
+                        Ray out{si.spawnOrigin(d), d};
                         Hit again;
                         ++rays;
                         bool met = scene.intersect(out, rt::kInfinity, &again);
@@ -173,6 +173,44 @@ TEST(RayOffset, NoSphereOrCylinderMeetsItsOwnRaysAtTheirStart) {
     EXPECT_GT(rays, 20000);
 }
 
+// The ground of many scenes: a sphere of radius 1000 whose top touches the
+// origin, where the objects stand. Its points near the origin are small
+// numbers, but they come from the centre 1000 units away and carry its
+// rounding (6e-5 there): an offset scaled by |p| left the whole ground
+// shadowing itself in rings (and 2e-6 |p| everywhere). Rays leaving it
+// within 5 units of the origin, outward, must meet nothing.
+TEST(RayOffset, AGroundSphereDoesNotShadowItselfNearTheOrigin) {
+    rt_test::RandomRays random(13);
+    int rays = 0, selfHits = 0;
+    for (int k = 0; k < 8; ++k) {
+        Vec3 up = random.direction();
+        Float radius = k % 2 ? 1000 : 100;
+        Vec3 centre = -up * radius;
+        Scene scene = sceneOf({{"type", "sphere"}, {"center", toJson(centre)}, {"radius", radius}});
+        for (int i = 0; i < 256; ++i) {
+            Vec3 aim = random.point(5);
+            aim = aim - up * rt::dot(aim, up);  // on the tangent plane at the origin
+            Vec3 from = aim + up * 3 + random.point(1);
+            Ray in{from, rt::normalize(aim - from)};
+            Hit hit;
+            if (!scene.intersect(in, rt::kInfinity, &hit)) continue;
+            rt::SurfaceInteraction si = scene.interaction(in, hit);
+            for (int r = 0; r < kRaysPerHit; ++r) {
+                Vec3 d = leaving(random, si.geometricNormal);
+                Ray out{si.spawnOrigin(d), d};
+                Ray shadow{si.shadowRayOrigin(d), d};
+                ++rays;
+                Hit again;
+                if ((scene.intersect(out, rt::kInfinity, &again) || scene.occluded(shadow, rt::kInfinity)) &&
+                    ++selfHits <= 3)
+                    ADD_FAILURE() << "radius " << radius << ": t = " << again.t << ", cos = " << rt::dot(d, si.geometricNormal);
+            }
+        }
+    }
+    EXPECT_EQ(selfHits, 0) << "of " << rays << " rays";
+    EXPECT_GT(rays, 20000);
+}
+
 // The other side of the trade: the ray starts within a few dozen ulps of
 // its surface point, so that 1000 units from the origin a shadow falls
 // where it falls at the origin.
@@ -180,7 +218,7 @@ TEST(RayOffset, StaysWithinAFewDozenUlpsOfTheSurface) {
     for (double distance : {1e-3, 1.0, 1000.0, 1e5}) {
         for (const Vec3 &n : {Vec3(0, 1, 0), rt::normalize(Vec3(1, 2, 3))}) {
             Vec3 p = rt::normalize(Vec3(1, -0.5, 0.25)) * Float(distance);
-            Vec3 o = rt::offsetRayOrigin(p, n, n);
+            Vec3 o = rt::offsetRayOrigin(p, n, n, rt::maxComponent(rt::abs(p)));
             Float magnitude = rt::maxComponent(rt::abs(p));
             Float ulp = std::nextafter(magnitude, rt::kInfinity) - magnitude;
             EXPECT_GT(rt::dot(o - p, n), 0) << distance;

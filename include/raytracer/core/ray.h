@@ -13,18 +13,21 @@ struct Ray {
 };
 
 // Origin for a ray leaving point p on the side of `side` (a normal pointing
-// into the half-space the ray travels into). The offset grows with the
-// magnitude of p, as the rounding of p does: 17-34 ulps of it. That is
-// enough because p is computed on its surface (Scene::interaction), and
-// because a triangle test refuses hits within its own rounding error
-// (kScaledTError), however thin the triangle. Ten times more moved
-// shadows by 0.02 units 1000 units from the origin (test_ray_offset.cpp).
-// Forced inline: GCC kept one out-of-line copy, 1% of a Cornell box's time.
-[[gnu::always_inline]] inline Vec3 offsetRayOrigin(const Vec3 &p, const Vec3 &geometricNormal, const Vec3 &side) {
+// into the half-space the ray travels into), moved off it by 17-34 ulps of
+// `scale`, the magnitude whose rounding p carries
+// (SurfaceInteraction::offsetScale: |p| on a triangle, |centre| + radius on
+// a sphere, whose points near the origin still carry the centre's
+// rounding). That is enough because p is computed on its surface
+// (Scene::interaction), and because a triangle test refuses hits within its
+// own rounding error (kScaledTError), however thin the triangle. Ten times
+// more moved shadows by 0.02 units 1000 units from the origin
+// (test_ray_offset.cpp). Forced inline: GCC kept one out-of-line copy, 1%
+// of a Cornell box's time.
+[[gnu::always_inline]] inline Vec3 offsetRayOrigin(const Vec3 &p, const Vec3 &geometricNormal, const Vec3 &side,
+                                                   Float scale) {
     constexpr Float kRelative = Float(2e-6);
     constexpr Float kAbsolute = Float(1e-6);
-    Float scale = kRelative * maxComponent(abs(p)) + kAbsolute;
-    Vec3 offset = geometricNormal * scale;
+    Vec3 offset = geometricNormal * (kRelative * scale + kAbsolute);
     return dot(geometricNormal, side) < 0 ? p - offset : p + offset;
 }
 

@@ -50,6 +50,10 @@ struct SurfaceInteraction {
     Vec3 geometricNormal;  // outward (spheres, cylinders) or by winding (triangles)
     Vec3 shadingNormal;    // unit; interpolated for smooth meshes, same side as geometricNormal
     Vec3 shadowOrigin;     // p, or on smooth meshes p lifted toward geometricNormal
+    // The magnitude whose rounding p carries (offsetRayOrigin): |p| on a
+    // triangle, |centre| + radius (+ half height) on a sphere or cylinder,
+    // whose points come from the centre, however near the origin they lie.
+    Float offsetScale = 0;
     int material = 0;
     // Which primitive and where on it, for the texture coordinates, which
     // are computed only when a texture needs them (textureCoordinates).
@@ -61,7 +65,12 @@ struct SurfaceInteraction {
     // the other, where the lifted point lies behind the surface and the ray
     // would hit it (a smooth sphere seen and lit from inside came out black).
     Vec3 shadowRayOrigin(const Vec3 &direction) const {
-        return offsetRayOrigin(dot(direction, geometricNormal) < 0 ? p : shadowOrigin, geometricNormal, direction);
+        return offsetRayOrigin(dot(direction, geometricNormal) < 0 ? p : shadowOrigin, geometricNormal, direction,
+                               offsetScale);
+    }
+    // Where any other ray toward `direction` starts: p, just off the surface.
+    Vec3 spawnOrigin(const Vec3 &direction) const {
+        return offsetRayOrigin(p, geometricNormal, direction, offsetScale);
     }
 };
 
