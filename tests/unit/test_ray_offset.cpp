@@ -71,7 +71,7 @@ TEST(RayOffset, NoTriangleMeetsTheRaysThatLeaveIt) {
     rt_test::RandomRays random(7);
     int rays = 0, selfHits = 0;
     for (double distance : kDistances) {
-        for (double size : {1e-2, 1.0, 100.0}) {
+        for (double size : {1e-5, 1e-2, 1.0, 100.0}) {
             // Smaller than about 10^4 ulps of its place, a triangle's corners
             // are rounded out of shape.
             if (size < distance * 1e-3) continue;
@@ -129,7 +129,7 @@ TEST(RayOffset, NoSphereOrCylinderMeetsItsOwnRaysAtTheirStart) {
     rt_test::RandomRays random(11);
     int rays = 0, selfHits = 0;
     for (double distance : kDistances) {
-        for (double radius : {1e-2, 1.0, 100.0}) {
+        for (double radius : {1e-5, 1e-2, 1.0, 100.0}) {
             if (radius < distance * 1e-3) continue;
             for (int kind = 0; kind < 2; ++kind) {
                 Vec3 centre = placeAt(random, distance);
@@ -178,19 +178,21 @@ TEST(RayOffset, NoSphereOrCylinderMeetsItsOwnRaysAtTheirStart) {
 // numbers, but they come from the centre 1000 units away and carry its
 // rounding (6e-5 there): an offset scaled by |p| left the whole ground
 // shadowing itself in rings (and 2e-6 |p| everywhere). Rays leaving it
-// within 5 units of the origin, outward, must meet nothing.
+// within 0.5% of its radius from the origin, outward, must meet nothing.
 TEST(RayOffset, AGroundSphereDoesNotShadowItselfNearTheOrigin) {
     rt_test::RandomRays random(13);
     int rays = 0, selfHits = 0;
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < 9; ++k) {
         Vec3 up = random.direction();
-        Float radius = k % 2 ? 1000 : 100;
+        // Radius 1000 and 100 in scene units, and a millimetre-sized scene.
+        const Float radii[3] = {1000, 100, Float(1e-3)};
+        Float radius = radii[k % 3];
         Vec3 centre = -up * radius;
         Scene scene = sceneOf({{"type", "sphere"}, {"center", toJson(centre)}, {"radius", radius}});
         for (int i = 0; i < 256; ++i) {
-            Vec3 aim = random.point(5);
+            Vec3 aim = random.point(0.005 * radius);
             aim = aim - up * rt::dot(aim, up);  // on the tangent plane at the origin
-            Vec3 from = aim + up * 3 + random.point(1);
+            Vec3 from = aim + (up * 3 + random.point(1)) * (radius / 1000);
             Ray in{from, rt::normalize(aim - from)};
             Hit hit;
             if (!scene.intersect(in, rt::kInfinity, &hit)) continue;
@@ -222,26 +224,28 @@ TEST(RayOffset, StaysWithinAFewDozenUlpsOfTheSurface) {
             Float magnitude = rt::maxComponent(rt::abs(p));
             Float ulp = std::nextafter(magnitude, rt::kInfinity) - magnitude;
             EXPECT_GT(rt::dot(o - p, n), 0) << distance;
-            EXPECT_LE(rt::length(o - p), 40 * ulp + Float(1e-6)) << "at " << distance << " units";
+            EXPECT_LE(rt::length(o - p), 40 * ulp) << "at " << distance << " units";
         }
     }
 }
 
 // End to end: a ball resting on a floor under a point light (Whitted mode,
-// no noise), framed on its contact shadow at 1/120 unit per pixel, renders
-// the same 1000 units from the origin as at it. With the old offset of
-// 2e-5 |p| the rays started 0.02 units off the surface there and the
-// shadow's edge moved by a pixel all round.
-TEST(RayOffset, AShadowFarFromTheOriginFallsWhereItFallsAtTheOrigin) {
-    auto render = [](const Vec3 &shift) {
-        auto at = [&](const Vec3 &v) { return toJson(v + shift); };
+// no noise, no fall-off with distance), framed on its contact shadow at
+// 1/120 unit per pixel, renders the same 1000 units from the origin as at
+// it, and the same scaled down to 1e-4 (a scene 2 mm across in metres).
+// With the old offset of 2e-5 |p| + 1e-6 the rays started 0.02 units off
+// the surface far out and the shadow's edge moved by a pixel all round;
+// scaled down, the 1e-6 alone was 1% of the ball.
+TEST(RayOffset, AShadowFarFromTheOriginOrScaledDownFallsWhereItFallsAtTheOrigin) {
+    auto render = [](const Vec3 &shift, Float scale) {
+        auto at = [&](const Vec3 &v) { return toJson(v * scale + shift); };
         nlohmann::json material = {{"kd", 0.9}, {"ks", 0}, {"diffusecolor", {0.8, 0.8, 0.8}}};
         nlohmann::json shapes = {
             {{"type", "triangle"}, {"v0", at({-5, 0, -5})}, {"v1", at({-5, 0, 5})}, {"v2", at({5, 0, 5})},
              {"material", material}},
             {{"type", "triangle"}, {"v0", at({-5, 0, -5})}, {"v1", at({5, 0, 5})}, {"v2", at({5, 0, -5})},
              {"material", material}},
-            {{"type", "sphere"}, {"center", at({0, 1, 0})}, {"radius", 1}, {"material", material}}};
+            {{"type", "sphere"}, {"center", at({0, 1, 0})}, {"radius", scale}, {"material", material}}};
         nlohmann::json scene = {
             {"rendermode", "phong"},
             {"camera",
@@ -258,16 +262,19 @@ TEST(RayOffset, AShadowFarFromTheOriginFallsWhereItFallsAtTheOrigin) {
         options.samplesPerPixel = 1;
         return rt::render(loaded, *integrator, options, nullptr);
     };
-    rt::RgbImage near = render(Vec3(0)), far = render(Vec3(1000, 1000, -1000));
-    int lit = 0, dark = 0, moved = 0;
+    rt::RgbImage near = render(Vec3(0), 1), far = render(Vec3(1000, 1000, -1000), 1),
+                 small = render(Vec3(0), Float(1e-4));
+    int lit = 0, dark = 0, movedFar = 0, movedSmall = 0;
     for (int y = 0; y < near.height; ++y)
         for (int x = 0; x < near.width; ++x) {
-            float a = near.at(x, y, 1), b = far.at(x, y, 1);
+            float a = near.at(x, y, 1);
             (a > 0.1f ? lit : dark) += 1;
-            if (std::abs(a - b) > 0.05f) ++moved;
+            movedFar += std::abs(a - far.at(x, y, 1)) > 0.05f;
+            movedSmall += std::abs(a - small.at(x, y, 1)) > 0.05f;
         }
     // The frame holds both the shadow and lit floor.
     EXPECT_GT(lit, 1000);
     EXPECT_GT(dark, 1000);
-    EXPECT_LE(moved, 8) << "pixels that changed 1000 units from the origin";
+    EXPECT_LE(movedFar, 8) << "pixels that changed 1000 units from the origin";
+    EXPECT_LE(movedSmall, 8) << "pixels that changed scaled down to 1e-4";
 }

@@ -26,7 +26,9 @@ struct Ray {
 [[gnu::always_inline]] inline Vec3 offsetRayOrigin(const Vec3 &p, const Vec3 &geometricNormal, const Vec3 &side,
                                                    Float scale) {
     constexpr Float kRelative = Float(2e-6);
-    constexpr Float kAbsolute = Float(1e-6);
+    // No absolute term to speak of (1e-6 was 1% of a ball of radius 1e-4):
+    // scale is 0 only where p is exactly 0, computed without rounding.
+    constexpr Float kAbsolute = Float(1e-30);
     Vec3 offset = geometricNormal * (kRelative * scale + kAbsolute);
     return dot(geometricNormal, side) < 0 ? p - offset : p + offset;
 }
