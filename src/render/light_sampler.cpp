@@ -129,6 +129,7 @@ bool LightSampler::sample(const Vec3 &p, const Vec3 &n, Float uLight, Vec2 uPoin
         Float d2 = lengthSquared(toLight);
         if (!(d2 > 0)) return false;
         out->position = position;
+        out->positionScale = 0;  // nothing to meet at a point light
         out->distance = std::sqrt(d2);
         out->wi = toLight / out->distance;
         // Radiant intensity I gives irradiance I cos / d^2.
@@ -152,6 +153,19 @@ bool LightSampler::sample(const Vec3 &p, const Vec3 &n, Float uLight, Vec2 uPoin
     // One-sided: light leaves on the side of the normal only.
     if (dot(s.n, out->wi) >= 0) return false;
     out->position = s.p;
+    switch (e.kind) {
+    case Kind::Sphere: {
+        const Sphere &sphere = scene_->spheres[e.index];
+        out->positionScale = maxComponent(abs(sphere.center)) + sphere.radius;
+        break;
+    }
+    case Kind::Cylinder: {
+        const Cylinder &c = scene_->cylinders[e.index];
+        out->positionScale = maxComponent(abs(c.center)) + c.radius + c.halfHeight;
+        break;
+    }
+    default: out->positionScale = maxComponent(abs(s.p)); break;
+    }
     out->radiance = e.radiance;
     out->pdf = pmf * s.pdf;
     out->delta = false;

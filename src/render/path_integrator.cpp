@@ -200,7 +200,7 @@ Color PathIntegrator::trace(const Scene &scene, const Ray &cameraRay, SampleCont
                     // The light crosses from its start the medium a path
                     // along ls.wi would be in.
                     Color visible = scene.transmittance(Ray{start, span / spanLength},
-                                                        spanLength * (1 - Float(1e-4)), true,
+                                                        shadowReach(ls, spanLength), true,
                                                         mediumAlong(medium, m, si, ls.wi));
                     if (!isBlack(visible)) {
                         Float weight = ls.delta ? 1 : powerHeuristic(ls.pdf, bsdfPdf);

@@ -60,8 +60,11 @@ bool PhongIntegrator::shadowQuery(const Shading &s, const Vec3 &lightPosition, c
     Float inverseShadowDistance = inverseSqrt(lengthSquared(toLightFromStart));
     Float shadowDistance = lengthSquared(toLightFromStart) * inverseShadowDistance;
     *shadow = Ray{shadowStart, toLightFromStart * inverseShadowDistance};
-    // Anything strictly between the point and the light blocks it.
-    *tMax = shadowDistance * (1 - Float(1e-4));
+    // Anything strictly between the point and the light blocks it; short of
+    // the light by 0.01% of the way and by more than the rounding of its
+    // point (an arealight's own triangles are in the scene: see shadowReach).
+    *tMax = std::min(shadowDistance * (1 - Float(1e-4)),
+                     shadowDistance - Float(4e-6) * maxComponent(abs(lightPosition)));
     return true;
 }
 

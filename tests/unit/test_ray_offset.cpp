@@ -278,3 +278,44 @@ TEST(RayOffset, AShadowFarFromTheOriginOrScaledDownFallsWhereItFallsAtTheOrigin)
     EXPECT_LE(movedFar, 8) << "pixels that changed 1000 units from the origin";
     EXPECT_LE(movedSmall, 8) << "pixels that changed scaled down to 1e-4";
 }
+
+// A shadow ray stops short of its light by more than the rounding of the
+// light's point (shadowReach). A small emissive ball resting on a floor,
+// path traced (direct light only) at the origin and 1000 units out with
+// the same samples: the floor's glow around the ball is the same. With the
+// 0.01%-of-the-way rule alone the ball shadowed its own light there, 1000
+// units out, for points nearer than about 0.6 units.
+TEST(RayOffset, AnEmitterFarFromTheOriginDoesNotShadowItsOwnLight) {
+    auto render = [](const Vec3 &shift) {
+        auto at = [&](const Vec3 &v) { return toJson(v + shift); };
+        nlohmann::json floor = {{"kd", 1}, {"ks", 0}, {"diffusecolor", {0.8, 0.8, 0.8}}};
+        nlohmann::json lamp = {{"kd", 0}, {"ks", 0}, {"diffusecolor", {0, 0, 0}}, {"emission", {20, 20, 20}}};
+        nlohmann::json shapes = {
+            {{"type", "triangle"}, {"v0", at({-2, 0, -2})}, {"v1", at({-2, 0, 2})}, {"v2", at({2, 0, 2})}, {"material", floor}},
+            {{"type", "triangle"}, {"v0", at({-2, 0, -2})}, {"v1", at({2, 0, 2})}, {"v2", at({2, 0, -2})}, {"material", floor}},
+            {{"type", "sphere"}, {"center", at({0, 0.05, 0})}, {"radius", 0.05}, {"material", lamp}}};
+        nlohmann::json scene = {
+            {"rendermode", "pathtracing"},
+            {"nbounces", 1},
+            {"camera",
+             {{"width", 32}, {"height", 32}, {"position", at({0, 0.6, -0.6})}, {"lookAt", at({0, 0, 0})},
+              {"upVector", {0, 1, 0}}, {"fov", 30}}},
+            {"scene", {{"backgroundcolor", {0, 0, 0}}, {"shapes", shapes}}}};
+        Scene loaded = rt::loadSceneFromString(scene.dump(), "glow.json", ".");
+        auto integrator = rt::makeIntegrator(loaded);
+        rt::RenderOptions options;
+        options.samplesPerPixel = 16;
+        return rt::render(loaded, *integrator, options, nullptr);
+    };
+    rt::RgbImage near = render(Vec3(0)), far = render(Vec3(1000, 1000, -1000));
+    double floorNear = 0, floorFar = 0;
+    for (int y = 0; y < near.height; ++y)
+        for (int x = 0; x < near.width; ++x) {
+            // The floor only: the ball itself is far brighter.
+            if (near.at(x, y, 1) > 5) continue;
+            floorNear += near.at(x, y, 1);
+            floorFar += far.at(x, y, 1);
+        }
+    ASSERT_GT(floorNear, 0);
+    EXPECT_NEAR(floorFar / floorNear, 1, 0.01) << "the floor's light 1000 units out against at the origin";
+}

@@ -18,12 +18,27 @@ struct LightSample {
     Vec3 position;      // the point on the light
     Vec3 wi;            // unit direction from the shading point to it
     Float distance = 0; // from the shading point
+    // The magnitude whose rounding `position` carries (as
+    // SurfaceInteraction::offsetScale): a shadow ray stops short of the
+    // light by at least shadowReach()'s share of it, or, far from the
+    // origin, it meets the emitter itself.
+    Float positionScale = 0;
     Color radiance;     // emitted radiance toward the shading point; for a
                         // point light the irradiance I / d^2 at normal incidence
     Float pdf = 0;      // solid-angle density including the light's choice;
                         // for a point light the probability of choosing it
     bool delta = false; // a point light: no MIS
 };
+
+// How far a shadow ray toward `ls` may go: 0.01% short of the light, and
+// at least 4e-6 of the magnitude its point carries (34-68 ulps). 1000 units
+// from the origin the 0.01% alone fell inside the rounding of a small
+// emissive sphere's points (6e-5), and shading points near one saw it
+// shadow itself: emissive_spheres moved 1000 units out lost the glow where
+// its lights touch surfaces (mean error 5.2% against 0.06%).
+inline Float shadowReach(const LightSample &ls, Float spanLength) {
+    return std::min(spanLength * (1 - Float(1e-4)), spanLength - Float(4e-6) * ls.positionScale);
+}
 
 class LightSampler {
 public:
