@@ -154,16 +154,8 @@ bool LightSampler::sample(const Vec3 &p, const Vec3 &n, Float uLight, Vec2 uPoin
     if (dot(s.n, out->wi) >= 0) return false;
     out->position = s.p;
     switch (e.kind) {
-    case Kind::Sphere: {
-        const Sphere &sphere = scene_->spheres[e.index];
-        out->positionScale = maxComponent(abs(sphere.center)) + sphere.radius;
-        break;
-    }
-    case Kind::Cylinder: {
-        const Cylinder &c = scene_->cylinders[e.index];
-        out->positionScale = maxComponent(abs(c.center)) + c.radius + c.halfHeight;
-        break;
-    }
+    case Kind::Sphere: out->positionScale = scene_->spheres[e.index].roundingScale(); break;
+    case Kind::Cylinder: out->positionScale = scene_->cylinders[e.index].roundingScale(); break;
     default: out->positionScale = maxComponent(abs(s.p)); break;
     }
     out->radiance = e.radiance;

@@ -230,7 +230,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
         // Re-project onto the surface to remove the error of o + t d.
         p = s.center + geometricNormal * s.radius;
         shadowOrigin = p;
-        offsetScale = maxComponent(abs(s.center)) + s.radius;
+        offsetScale = s.roundingScale();
         shadingNormal = geometricNormal;
         material = s.material;
         break;
@@ -241,7 +241,7 @@ SurfaceInteraction Scene::interaction(const Ray &ray, const Hit &hit) const {
         // Onto the surface, as for spheres.
         p = c.onSurface(p, hit.b1);
         shadowOrigin = p;
-        offsetScale = maxComponent(abs(c.center)) + c.radius + c.halfHeight;
+        offsetScale = c.roundingScale();
         shadingNormal = geometricNormal;
         material = c.material;
         break;

@@ -25,6 +25,8 @@ struct Cylinder {
     // p (a hit on `part`, off it by the rounding of o + t d) moved onto
     // that part: to the radius about the axis, or into the cap's plane.
     Vec3 onSurface(const Vec3 &p, Float part) const;
+    // As Sphere::roundingScale().
+    Float roundingScale() const { return maxComponent(abs(center)) + radius + halfHeight; }
     Vec2 uv(const Vec3 &p, Float part) const;
 };
 
